@@ -1,0 +1,16 @@
+"""`qgdm-cosim`: not yet available (see the project's issues)."""
+
+import sys
+
+
+def main() -> int:
+    print(
+        "qgdm-cosim: not yet available in this version;"
+        " use 'qgdm solve' for the engine.",
+        file=sys.stderr,
+    )
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,75 @@
+"""The normal-form game: players, labelled actions and one payoff array.
+
+Player 0 is always the ego vehicle. ``payoffs[i][a_0]...[a_{n-1}]`` is player i's payoff for the
+joint profile ``(a_0, ..., a_{n-1})``; the array has shape ``(n, k_0, ..., k_{n-1})``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+
+class GameError(ValueError):
+    """A game (or a solver option) that cannot be solved; the message names the problem."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Game:
+    """An n-player normal-form game with labelled actions (player 0 = ego)."""
+
+    payoffs: np.ndarray
+    actions: tuple[tuple[str, ...], ...]
+
+    @classmethod
+    def create(
+        cls,
+        payoffs: object,
+        actions: Sequence[Sequence[str]] | None = None,
+    ) -> Game:
+        """Validate and build a game; labels default to ``"a0", "a1", ...`` per player."""
+        try:
+            u = np.array(payoffs, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise GameError(f"payoffs: not a rectangular array of numbers ({exc})") from None
+        if u.ndim < 2:
+            raise GameError(
+                f"payoffs: expected shape (n, k_0, ..., k_(n-1)) with n >= 1, got {u.shape}"
+            )
+        n = u.shape[0]
+        if n < 1:
+            raise GameError("payoffs: a game needs at least one player (n >= 1)")
+        if u.ndim != n + 1:
+            raise GameError(
+                f"payoffs: shape {u.shape} has {u.ndim - 1} action axes for {n} players;"
+                f" expected (n, k_0, ..., k_(n-1)) = ({n}, ...{n} axes)"
+            )
+        if any(k < 1 for k in u.shape[1:]):
+            raise GameError(f"payoffs: every player needs at least one action (k_i >= 1), got {u.shape}")
+        if not np.isfinite(u).all():
+            raise GameError("payoffs: contains NaN or infinity")
+        shape = u.shape[1:]
+        if actions is None:
+            labels = tuple(tuple(f"a{j}" for j in range(k)) for k in shape)
+        else:
+            labels = tuple(tuple(str(a) for a in player) for player in actions)
+            if len(labels) != n:
+                raise GameError(f"actions: {len(labels)} label lists for {n} players")
+            for i, (player, k) in enumerate(zip(labels, shape, strict=True)):
+                if len(player) != k:
+                    raise GameError(
+                        f"actions[{i}]: {len(player)} labels for {k} actions of player {i}"
+                    )
+        u.setflags(write=False)
+        return cls(u, labels)
+
+    @property
+    def n_players(self) -> int:
+        return self.payoffs.shape[0]
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Number of actions per player, ``(k_0, ..., k_{n-1})``."""
+        return self.payoffs.shape[1:]
