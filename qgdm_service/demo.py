@@ -30,7 +30,11 @@ def main() -> None:
             start = time.perf_counter()
             d = solve(game, method)
             us = (time.perf_counter() - start) * 1e6
-            eu = "-" if d.expected_utility is None else " ".join(f"{x:.3f}" for x in d.expected_utility)
+            eu = (
+                "-"
+                if d.expected_utility is None
+                else " ".join(f"{x:.3f}" for x in d.expected_utility)
+            )
             print(f"{name:<10} {method:<8} {d.action_label:<11} {d.step:<17} {eu:<22} {us:7.1f}")
 
 

@@ -1,6 +1,13 @@
 """The pure QGDM engine: games, equilibria, EWL circuits and the 3-step decision (no I/O)."""
 
-from .equilibria import MixedEquilibrium, mixed_nash, pure_nash, regret, select_cg_ms, strictly_dominant
+from .equilibria import (
+    MixedEquilibrium,
+    mixed_nash,
+    pure_nash,
+    regret,
+    select_cg_ms,
+    strictly_dominant,
+)
 from .game import Game, GameError
 from .pipeline import STEPS, Decision, solve
 from .quantum import CircuitSpec, Operator, distribution

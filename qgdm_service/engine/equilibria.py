@@ -54,24 +54,73 @@ class MixedEquilibrium:
 # --------------------------------------------------------------------------- dominance, pure NE
 
 
+SMALL_GAME = 64
+"""Games with at most this many profiles are solved on Python floats (numpy calls cost more)."""
+
+
+@cache
+def profiles(shape: tuple[int, ...]) -> tuple[tuple[int, ...], ...]:
+    """Every profile of a game of this shape, in C (flat index) order."""
+    return tuple(product(*(range(k) for k in shape)))
+
+
+@cache
+def deviation_groups(shape: tuple[int, ...]) -> tuple[tuple[tuple[int, ...], ...], ...]:
+    """Per player, the flat indices of each set of profiles that differ only in its own action."""
+    strides = [math.prod(shape[i + 1 :]) for i in range(len(shape))]
+    out = []
+    for i, k in enumerate(shape):
+        bases = [
+            sum(a * st for a, st in zip(prof, strides, strict=True))
+            for prof in profiles(shape)
+            if prof[i] == 0
+        ]
+        out.append(tuple(tuple(b + a * strides[i] for a in range(k)) for b in bases))
+    return tuple(out)
+
+
+def dominant_flat(u0: list[float], k0: int) -> int | None:
+    """:func:`strictly_dominant` for the ego on its flat payoff list (C order, ego axis first)."""
+    if k0 == 1:
+        return 0
+    m = len(u0) // k0
+    rows = [u0[a * m : (a + 1) * m] for a in range(k0)]
+    # A dominant action has the strictly largest worst case; check only that candidate.
+    mins = [min(r) for r in rows]
+    best = mins.index(max(mins))
+    top = rows[best]
+    for b, row in enumerate(rows):
+        if b != best and not all(x - y > TIE_TOL for x, y in zip(top, row, strict=True)):
+            return None
+    return best
+
+
+def pure_nash_flat(flat: list[list[float]], shape: tuple[int, ...]) -> list[tuple[int, ...]]:
+    """:func:`pure_nash` on flat payoff lists, one per player (C order)."""
+    ok = [True] * len(flat[0])
+    for ui, groups in zip(flat, deviation_groups(shape), strict=True):
+        for group in groups:
+            if len(group) == 2:
+                a, b = group
+                if ui[a] < ui[b] - TIE_TOL:
+                    ok[a] = False
+                elif ui[b] < ui[a] - TIE_TOL:
+                    ok[b] = False
+            else:
+                top = max(ui[j] for j in group) - TIE_TOL
+                for j in group:
+                    if ui[j] < top:
+                        ok[j] = False
+    return [prof for prof, good in zip(profiles(shape), ok, strict=True) if good]
+
+
 def strictly_dominant(payoffs: np.ndarray, player: int = 0) -> int | None:
     """The action of ``player`` strictly better than each other one against every profile."""
     u = np.moveaxis(payoffs[player], player, 0)
     k = u.shape[0]
     if k == 1:
         return 0
-    u = u.reshape(k, -1)
-    if k == 2:
-        d = u[0] - u[1]
-        if (d > TIE_TOL).all():
-            return 0
-        if (d < -TIE_TOL).all():
-            return 1
-        return None
-    # An action is dominant iff its worst margin over every other action is positive.
-    best = int(np.argmax(u.min(axis=1)))
-    others = np.delete(u, best, axis=0)
-    return best if ((u[best] - others) > TIE_TOL).all() else None
+    return dominant_flat(u.reshape(-1).tolist(), k)
 
 
 def best_response_mask(payoffs: np.ndarray, player: int) -> np.ndarray:
@@ -82,8 +131,12 @@ def best_response_mask(payoffs: np.ndarray, player: int) -> np.ndarray:
 
 def pure_nash(payoffs: np.ndarray) -> list[tuple[int, ...]]:
     """All pure Nash equilibria (weak: ties allowed), in lexicographic order."""
+    n = payoffs.shape[0]
+    shape = payoffs.shape[1:]
+    if math.prod(shape) <= SMALL_GAME:
+        return pure_nash_flat(payoffs.reshape(n, -1).tolist(), shape)
     mask = best_response_mask(payoffs, 0)
-    for i in range(1, payoffs.shape[0]):
+    for i in range(1, n):
         mask &= best_response_mask(payoffs, i)
     return [tuple(int(a) for a in row) for row in np.argwhere(mask)]
 
@@ -91,7 +144,9 @@ def pure_nash(payoffs: np.ndarray) -> list[tuple[int, ...]]:
 # --------------------------------------------------------------------------- mixed NE
 
 
-def action_values(payoffs: np.ndarray, strategies: tuple[np.ndarray, ...], player: int) -> np.ndarray:
+def action_values(
+    payoffs: np.ndarray, strategies: tuple[np.ndarray, ...], player: int
+) -> np.ndarray:
     """Expected payoff of each of ``player``'s pure actions against the others' mixed strategies."""
     u = payoffs[player]
     for j in range(len(strategies) - 1, -1, -1):
@@ -115,10 +170,12 @@ def mixed_nash(payoffs: np.ndarray) -> list[MixedEquilibrium]:
     shape = payoffs.shape[1:]
     if n == 1:
         return [_pure_as_mixed(p, shape) for p in pure_nash(payoffs)]
+    if shape == (2, 2):
+        return _binary_equilibria(payoffs, _two_player_binary_candidates)
     if n == 2:
         return _two_player(payoffs)
-    if n == 3 and shape == (2, 2, 2):
-        return _three_player_binary(payoffs)
+    if shape == (2, 2, 2):
+        return _binary_equilibria(payoffs, _three_player_binary_candidates)
     return _numeric(payoffs)
 
 
@@ -126,13 +183,17 @@ def select_cg_ms(payoffs: np.ndarray, equilibria: list[MixedEquilibrium]) -> Mix
     """The spec's CG-MS rule: largest total support, then higher ego payoff, then lexicographic."""
     if not equilibria:
         raise ValueError("no equilibrium to select from")
+    largest = max(eq.support_size for eq in equilibria)
+    widest = [eq for eq in equilibria if eq.support_size == largest]
+    if len(widest) == 1:
+        return widest[0]
 
     def key(eq: MixedEquilibrium) -> tuple:
         ego = float((eq.joint() * payoffs[0]).sum())
         flat = tuple(round(float(x), 12) for s in eq.strategies for x in s)
-        return (-eq.support_size, -round(ego, 12), flat)
+        return (-round(ego, 12), flat)
 
-    return min(equilibria, key=key)
+    return min(widest, key=key)
 
 
 def _pure_as_mixed(profile: tuple[int, ...], shape: tuple[int, ...]) -> MixedEquilibrium:
@@ -179,22 +240,181 @@ class _Collector:
             self.found.append(MixedEquilibrium(strategies))
 
 
+# ---- games where every player has two actions: a strategy is one number p = P(action 0).
+# Player i's gain D_i = v_i(0) - v_i(1) from playing 0 rather than 1 is affine in each other p;
+# its regret at p_i is (1 - p_i) * D_i if D_i > 0 else -p_i * D_i.
+
+
+def _binary_regret(gain: float, p: float) -> float:
+    return (1.0 - p) * gain if gain > 0.0 else -p * gain
+
+
+def _snap(p: float) -> float | None:
+    """A probability within PROB_TOL of [0, 1], snapped to the bounds; else ``None``."""
+    if not -PROB_TOL <= p <= 1.0 + PROB_TOL:
+        return None
+    return 0.0 if p < PROB_TOL else 1.0 if p > 1.0 - PROB_TOL else p
+
+
+def _binary_equilibria(payoffs: np.ndarray, candidates) -> list[MixedEquilibrium]:
+    """Verify and de-duplicate the candidate profiles ``(p_0, ..., p_{n-1})`` of a 2-action game."""
+    n = payoffs.shape[0]
+    flat = payoffs.reshape(n, -1).tolist()
+    shape = payoffs.shape[1:]
+    pure = [tuple(1.0 - a for a in prof) for prof in pure_nash_flat(flat, shape)]
+    gains, raw = candidates(flat)
+    seen = set(pure)
+    found = list(pure)
+    for cand in raw:
+        snapped = tuple(_snap(p) for p in cand)
+        if None in snapped:
+            continue
+        key = tuple(round(p, 9) for p in snapped)
+        if key in seen:
+            continue
+        if all(_binary_regret(g(snapped), snapped[i]) <= REGRET_TOL for i, g in enumerate(gains)):
+            seen.add(key)
+            found.append(snapped)
+    return [MixedEquilibrium(tuple(np.array([p, 1.0 - p]) for p in eq)) for eq in found]
+
+
+def _two_player_binary_candidates(flat: list[list[float]]):
+    """Gains and the interior candidate of a 2x2 game (rows: ego; flat C order)."""
+    a00, a01, a10, a11 = flat[0]
+    b00, b01, b10, b11 = flat[1]
+    c0, e0 = a01 - a11, a00 - a01 - a10 + a11  # D_0(p1) = c0 + e0 p1
+    c1, e1 = b10 - b11, b00 - b01 - b10 + b11  # D_1(p0) = c1 + e1 p0
+    gains = (lambda p: c0 + e0 * p[1], lambda p: c1 + e1 * p[0])
+    raw = []
+    if abs(e0) > TIE_TOL and abs(e1) > TIE_TOL:
+        raw.append((-c1 / e1, -c0 / e0))
+    return gains, raw
+
+
+def _three_player_binary_candidates(flat: list[list[float]]):
+    """Gains and the mixed candidates of a 2x2x2 game: two players mixing, or all three."""
+
+    def coefficients(i: int) -> tuple[float, float, float, float]:
+        # D_i = c + b p_j + g p_k + e p_j p_k with j < k the other players.
+        j, k = (x for x in range(3) if x != i)
+        strides = (4, 2, 1)
+        d = [[0.0, 0.0], [0.0, 0.0]]
+        for aj, ak in product((0, 1), repeat=2):
+            base = aj * strides[j] + ak * strides[k]
+            d[aj][ak] = flat[i][base] - flat[i][base + strides[i]]
+        return (
+            d[1][1],
+            d[0][1] - d[1][1],
+            d[1][0] - d[1][1],
+            d[0][0] - d[0][1] - d[1][0] + d[1][1],
+        )
+
+    co = [coefficients(i) for i in range(3)]
+    others = ((1, 2), (0, 2), (0, 1))
+
+    def gain_of(i: int):
+        c, b, g, e = co[i]
+        j, k = others[i]
+        return lambda p: c + b * p[j] + g * p[k] + e * p[j] * p[k]
+
+    gains = tuple(gain_of(i) for i in range(3))
+    raw: list[tuple[float, float, float]] = []
+    # Players i and j mix while k plays pure action s (p_k = 1 - s): D_i and D_j are affine.
+    for k in range(3):
+        i, j = others[k]
+        for pk in (1.0, 0.0):
+            # D_i as an affine function of p_j (p_k fixed), D_j as one of p_i.
+            di_c, di_s = _affine_in(co[i], others[i], j, pk)
+            dj_c, dj_s = _affine_in(co[j], others[j], i, pk)
+            if abs(di_s) > TIE_TOL and abs(dj_s) > TIE_TOL:
+                p = [0.0, 0.0, 0.0]
+                p[j], p[i], p[k] = -di_c / di_s, -dj_c / dj_s, pk
+                raw.append(tuple(p))
+    # All three mix: from D_0 = 0, p1 = N1/Q1; from D_1 = 0, p0 = N0/Q0 (affine in p2);
+    # D_2 * Q0 * Q1 = 0 is then a quadratic in p2.
+    c0, b0, g0, e0 = co[0]  # D_0 = c0 + b0 p1 + g0 p2 + e0 p1 p2
+    c1, b1, g1, e1 = co[1]  # D_1 = c1 + b1 p0 + g1 p2 + e1 p0 p2
+    c2, b2, g2, e2 = co[2]  # D_2 = c2 + b2 p0 + g2 p1 + e2 p0 p1
+    n1, q1 = (-c0, -g0), (b0, e0)
+    n0, q0 = (-c1, -g1), (b1, e1)
+
+    def mul(f: tuple[float, float], g: tuple[float, float]) -> tuple[float, float, float]:
+        return (f[0] * g[0], f[0] * g[1] + f[1] * g[0], f[1] * g[1])
+
+    terms = (mul(q0, q1), mul(n0, q1), mul(n1, q0), mul(n0, n1))
+    poly = [
+        c2 * terms[0][d] + b2 * terms[1][d] + g2 * terms[2][d] + e2 * terms[3][d] for d in range(3)
+    ]
+    roots = _quadratic_roots(*poly)
+    if roots is None:  # identically zero: a continuum; sample it
+        roots = [0.25, 0.5, 0.75]
+    # Where Q0 or Q1 vanishes the division is void: those p2 values are solved apart.
+    roots += [-q[0] / q[1] for q in (q0, q1) if abs(q[1]) > TIE_TOL]
+    for p2 in roots:
+        if not -PROB_TOL <= p2 <= 1.0 + PROB_TOL:
+            continue
+        den0, den1 = q0[0] + q0[1] * p2, q1[0] + q1[1] * p2
+        if abs(den0) > TIE_TOL and abs(den1) > TIE_TOL:
+            raw.append(((n0[0] + n0[1] * p2) / den0, (n1[0] + n1[1] * p2) / den1, p2))
+        elif abs(den0) > TIE_TOL:  # p1 free: D_2 is affine in p1 once p0 is known
+            p0 = (n0[0] + n0[1] * p2) / den0
+            slope = g2 + e2 * p0
+            if abs(slope) > TIE_TOL:
+                raw.append((p0, -(c2 + b2 * p0) / slope, p2))
+        elif abs(den1) > TIE_TOL:  # p0 free
+            p1 = (n1[0] + n1[1] * p2) / den1
+            slope = b2 + e2 * p1
+            if abs(slope) > TIE_TOL:
+                raw.append((-(c2 + g2 * p1) / slope, p1, p2))
+    return gains, raw
+
+
+def _affine_in(
+    coef: tuple[float, float, float, float], slots: tuple[int, int], free: int, value: float
+) -> tuple[float, float]:
+    """``c + b p_x + g p_y + e p_x p_y`` (slots = (x, y)) with the other p = value, as
+    (constant, slope) in p_free."""
+    c, b, g, e = coef
+    if slots[0] == free:
+        return c + g * value, b + e * value
+    return c + b * value, g + e * value
+
+
 @cache
-def _support_systems(k0: int, k1: int, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """Index arrays of every (row support, column support) pair of size m."""
-    rows = np.array(list(combinations(range(k0), m)), dtype=np.intp)
-    cols = np.array(list(combinations(range(k1), m)), dtype=np.intp)
-    pairs = np.array(list(product(range(len(rows)), range(len(cols)))), dtype=np.intp)
-    return rows[pairs[:, 0]], cols[pairs[:, 1]]
+def _support_pairs(k0: int, k1: int) -> tuple[np.ndarray, ...]:
+    """Every (row support, column support) pair of equal size >= 2, as masks and pairings.
+
+    Returns ``row_mask (P, k0)``, ``col_mask (P, k1)``, and for each column slot j of the
+    column support the row i paired with it (``pair_row (P, k1)``), and vice versa
+    (``pair_col (P, k0)``); off-support slots pair with 0 and are masked out.
+    """
+    row_mask, col_mask, pair_row, pair_col = [], [], [], []
+    for m in range(2, min(k0, k1) + 1):
+        for rows in combinations(range(k0), m):
+            for cols in combinations(range(k1), m):
+                rm, cm = np.zeros(k0, bool), np.zeros(k1, bool)
+                rm[list(rows)], cm[list(cols)] = True, True
+                pr, pc = np.zeros(k1, np.intp), np.zeros(k0, np.intp)
+                pr[list(cols)], pc[list(rows)] = rows, cols
+                row_mask.append(rm)
+                col_mask.append(cm)
+                pair_row.append(pr)
+                pair_col.append(pc)
+    return tuple(np.array(x) for x in (row_mask, col_mask, pair_row, pair_col))
 
 
-def _indifference_batch(m_payoffs: np.ndarray) -> np.ndarray:
-    """Systems ``[M -1; 1 0] [s; v] = [0; 1]`` for each (P, m, m) block in ``m_payoffs``."""
-    p, m, _ = m_payoffs.shape
-    system = np.zeros((p, m + 1, m + 1))
-    system[:, :m, :m] = m_payoffs
-    system[:, :m, m] = -1.0
-    system[:, m, :m] = 1.0
+def _indifference_systems(m: np.ndarray, mask: np.ndarray, pair: np.ndarray) -> np.ndarray:
+    """One square system per support pair for the strategy s of the player owning the columns.
+
+    ``m`` is the payoff matrix of the *other* player (rows: its actions, columns: s's actions).
+    Slot j on the support says "the paired row action earns v": ``m[pair_j] . s - v = 0``; slot
+    j off the support says ``s_j = 0``; the last row says ``sum s = 1``.
+    """
+    p, k = mask.shape
+    system = np.zeros((p, k + 1, k + 1))
+    system[:, :k, :k] = np.where(mask[:, :, None], m[pair], np.eye(k))
+    system[:, :k, k][mask] = -1.0
+    system[:, k, :k] = 1.0
     return system
 
 
@@ -202,8 +422,9 @@ def _solve_batch(system: np.ndarray) -> np.ndarray:
     """Solve each system of a batch; singular ones by least squares (degenerate games)."""
     rhs = np.zeros(system.shape[:2])
     rhs[:, -1] = 1.0
-    det = np.linalg.det(system)
-    regular = np.abs(det) > 1e-13
+    regular = np.abs(np.linalg.det(system)) > 1e-13
+    if regular.all():
+        return np.linalg.solve(system, rhs[..., None])[..., 0]
     out = np.empty_like(rhs)
     if regular.any():
         out[regular] = np.linalg.solve(system[regular], rhs[regular][..., None])[..., 0]
@@ -213,122 +434,38 @@ def _solve_batch(system: np.ndarray) -> np.ndarray:
 
 
 def _two_player(payoffs: np.ndarray) -> list[MixedEquilibrium]:
+    """Support enumeration: every equal-size support pair solved and verified in one batch."""
     a, b = payoffs[0], payoffs[1]
     k0, k1 = a.shape
-    found = _Collector(payoffs)
-    for profile in pure_nash(payoffs):
-        found.offer(_pure_as_mixed(profile, (k0, k1)).strategies)
-    for m in range(2, min(k0, k1) + 1):
-        rows, cols = _support_systems(k0, k1, m)
-        # y (column player) makes the row player indifferent on its support, and vice versa.
-        a_blocks = a[rows[:, :, None], cols[:, None, :]]
-        b_blocks = b[rows[:, :, None], cols[:, None, :]]
-        y_sol = _solve_batch(_indifference_batch(a_blocks))[:, :m]
-        x_sol = _solve_batch(_indifference_batch(np.swapaxes(b_blocks, 1, 2)))[:, :m]
-        plausible = (x_sol >= -PROB_TOL).all(axis=1) & (y_sol >= -PROB_TOL).all(axis=1)
-        for idx in np.flatnonzero(plausible):
-            x = np.zeros(k0)
-            y = np.zeros(k1)
-            x[rows[idx]] = x_sol[idx]
-            y[cols[idx]] = y_sol[idx]
-            found.offer((x, y))
-    return found.found
-
-
-def _bilinear(d: list[list[float]]) -> tuple[float, float, float, float]:
-    """Coefficients (c, p, q, pq) of sum_{a,b} w_a(p) w_b(q) d[a][b], w_0(p) = p, w_1(p) = 1-p."""
-    return (
-        d[1][1],
-        d[0][1] - d[1][1],
-        d[1][0] - d[1][1],
-        d[0][0] - d[0][1] - d[1][0] + d[1][1],
+    found = [_pure_as_mixed(profile, (k0, k1)) for profile in pure_nash(payoffs)]
+    row_mask, col_mask, pair_row, pair_col = _support_pairs(k0, k1)
+    if not len(row_mask):
+        return found
+    # y (column player) makes the row player indifferent on its support, and vice versa.
+    y = _solve_batch(_indifference_systems(a, col_mask, pair_row))[:, :k1]
+    x = _solve_batch(_indifference_systems(b.T, row_mask, pair_col))[:, :k0]
+    plausible = (x >= -PROB_TOL).all(axis=1) & (y >= -PROB_TOL).all(axis=1)
+    if not plausible.any():
+        return found
+    x = np.where(x[plausible] < PROB_TOL, 0.0, x[plausible])
+    y = np.where(y[plausible] < PROB_TOL, 0.0, y[plausible])
+    x /= x.sum(axis=1, keepdims=True)
+    y /= y.sum(axis=1, keepdims=True)
+    row_values = y @ a.T  # (P, k0): each row action against y
+    col_values = x @ b  # (P, k1)
+    regrets = np.maximum(
+        row_values.max(axis=1) - (x * row_values).sum(axis=1),
+        col_values.max(axis=1) - (y * col_values).sum(axis=1),
     )
-
-
-def _three_player_binary(payoffs: np.ndarray) -> list[MixedEquilibrium]:
-    """Exact equilibria of a 2x2x2 game; p_i denotes the probability of player i's action 0."""
-    found = _Collector(payoffs)
-    for profile in pure_nash(payoffs):
-        found.offer(_pure_as_mixed(profile, (2, 2, 2)).strategies)
-    u = payoffs.tolist()
-
-    def strat(p: float) -> np.ndarray:
-        return np.array([p, 1.0 - p])
-
-    # Two players mix against a pure third one: a 2x2 interior equilibrium of the subgame.
-    for k in range(3):
-        i, j = (x for x in range(3) if x != k)
-        for s in (0, 1):
-
-            def sub(player: int, ai: int, aj: int, k: int = k, i: int = i, j: int = j, s: int = s) -> float:
-                idx = [0, 0, 0]
-                idx[i], idx[j], idx[k] = ai, aj, s
-                return u[player][idx[0]][idx[1]][idx[2]]
-
-            den_j = sub(i, 0, 0) - sub(i, 0, 1) - sub(i, 1, 0) + sub(i, 1, 1)
-            den_i = sub(j, 0, 0) - sub(j, 0, 1) - sub(j, 1, 0) + sub(j, 1, 1)
-            if abs(den_i) <= TIE_TOL or abs(den_j) <= TIE_TOL:
-                continue
-            p_j = (sub(i, 1, 1) - sub(i, 0, 1)) / den_j
-            p_i = (sub(j, 1, 1) - sub(j, 1, 0)) / den_i
-            if -PROB_TOL <= p_i <= 1 + PROB_TOL and -PROB_TOL <= p_j <= 1 + PROB_TOL:
-                strategies = [None, None, None]
-                strategies[i], strategies[j] = strat(p_i), strat(p_j)
-                strategies[k] = np.eye(2)[s]
-                found.offer(strategies)
-
-    # All three mix. Player i's indifference D_i is bilinear in the other two probabilities.
-    def diff(i: int) -> tuple[float, float, float, float]:
-        j, k = (x for x in range(3) if x != i)
-        d = [[0.0, 0.0], [0.0, 0.0]]
-        for aj, ak in product((0, 1), repeat=2):
-            hi = [0, 0, 0]
-            hi[j], hi[k] = aj, ak
-            lo = list(hi)
-            hi[i], lo[i] = 0, 1
-            d[aj][ak] = u[i][hi[0]][hi[1]][hi[2]] - u[i][lo[0]][lo[1]][lo[2]]
-        return _bilinear(d)
-
-    c0, b0, g0, e0 = diff(0)  # D_0 = c0 + b0 p1 + g0 p2 + e0 p1 p2
-    c1, b1, g1, e1 = diff(1)  # D_1 = c1 + b1 p0 + g1 p2 + e1 p0 p2
-    c2, b2, g2, e2 = diff(2)  # D_2 = c2 + b2 p0 + g2 p1 + e2 p0 p1
-    # From D_0 = 0: p1 = N1(p2) / Q1(p2); from D_1 = 0: p0 = N0(p2) / Q0(p2); all linear in p2.
-    n1, q1 = (-c0, -g0), (b0, e0)
-    n0, q0 = (-c1, -g1), (b1, e1)
-
-    def mul(f: tuple[float, float], g: tuple[float, float]) -> tuple[float, float, float]:
-        return (f[0] * g[0], f[0] * g[1] + f[1] * g[0], f[1] * g[1])
-
-    # D_2 * Q0 * Q1 = c2 Q0 Q1 + b2 N0 Q1 + g2 N1 Q0 + e2 N0 N1: a quadratic in p2.
-    terms = [mul(q0, q1), mul(n0, q1), mul(n1, q0), mul(n0, n1)]
-    poly = [c2 * terms[0][d] + b2 * terms[1][d] + g2 * terms[2][d] + e2 * terms[3][d] for d in range(3)]
-    candidates = _quadratic_roots(*poly)
-    if candidates is None:  # identically zero: a continuum; sample it
-        candidates = [0.25, 0.5, 0.75]
-    # Where Q0 or Q1 vanishes the division above is void: those p2 values are checked apart.
-    for q in (q0, q1):
-        if abs(q[1]) > TIE_TOL:
-            candidates.append(-q[0] / q[1])
-    lin = lambda f, x: f[0] + f[1] * x  # noqa: E731
-    for p2 in candidates:
-        if not -PROB_TOL <= p2 <= 1 + PROB_TOL:
-            continue
-        den0, den1 = lin(q0, p2), lin(q1, p2)
-        if abs(den0) > TIE_TOL and abs(den1) > TIE_TOL:
-            pairs = [(lin(n0, p2) / den0, lin(n1, p2) / den1)]
-        elif abs(den0) > TIE_TOL:  # p1 free: D_2 is linear in p1 once p0 is known
-            p0 = lin(n0, p2) / den0
-            slope = g2 + e2 * p0
-            pairs = [(p0, -(c2 + b2 * p0) / slope)] if abs(slope) > TIE_TOL else []
-        elif abs(den1) > TIE_TOL:  # p0 free
-            p1 = lin(n1, p2) / den1
-            slope = b2 + e2 * p1
-            pairs = [(-(c2 + g2 * p1) / slope, p1)] if abs(slope) > TIE_TOL else []
-        else:
-            pairs = []
-        for p0, p1 in pairs:
-            found.offer([strat(p0), strat(p1), strat(p2)])
-    return found.found
+    good = np.flatnonzero(regrets <= REGRET_TOL)
+    # Degenerate games can yield one equilibrium from several supports: keep it once.
+    seen = {tuple(np.concatenate(eq.strategies).round(9).tolist()) for eq in found}
+    keys = np.hstack([x[good], y[good]]).round(9).tolist()
+    for r, key in zip(good, keys, strict=True):
+        if tuple(key) not in seen:
+            seen.add(tuple(key))
+            found.append(MixedEquilibrium((x[r], y[r])))
+    return found
 
 
 def _quadratic_roots(c: float, b: float, a: float) -> list[float] | None:
@@ -362,7 +499,7 @@ def _numeric(payoffs: np.ndarray) -> list[MixedEquilibrium]:
     for m in range(2, min(shape) + 1):
         for supports in product(*(combinations(range(k), m) for k in shape)):
 
-            def unpack(z: np.ndarray, supports: tuple = supports) -> list[np.ndarray]:
+            def unpack(z: np.ndarray, supports: tuple = supports, m: int = m) -> list[np.ndarray]:
                 strategies = []
                 for i, sup in enumerate(supports):
                     s = np.zeros(shape[i])

@@ -47,7 +47,9 @@ class Game:
                 f" expected (n, k_0, ..., k_(n-1)) = ({n}, ...{n} axes)"
             )
         if any(k < 1 for k in u.shape[1:]):
-            raise GameError(f"payoffs: every player needs at least one action (k_i >= 1), got {u.shape}")
+            raise GameError(
+                f"payoffs: every player needs at least one action (k_i >= 1), got {u.shape}"
+            )
         if not np.isfinite(u).all():
             raise GameError("payoffs: contains NaN or infinity")
         shape = u.shape[1:]

@@ -13,7 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .equilibria import pure_nash, strictly_dominant
+from .equilibria import (
+    SMALL_GAME,
+    dominant_flat,
+    pure_nash,
+    pure_nash_flat,
+    strictly_dominant,
+)
 from .game import Game, GameError
 from .quantum import CircuitSpec
 from .sources import GAME_METHODS, QUANTUM_METHODS, circuit_spec, probabilities
@@ -63,12 +69,19 @@ def expected_utility(payoffs: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 def argmax_eu(payoffs: np.ndarray, eu: np.ndarray) -> int:
     """The spec's tie-break: best EU, then larger worst-case payoff, then lower index."""
-    best = eu.max()
-    tied = np.flatnonzero(eu >= best - EU_TIE_TOL)
+    k0 = payoffs.shape[1]
+    return _argmax_flat(payoffs[0].reshape(-1).tolist(), k0, eu.tolist())
+
+
+def _argmax_flat(u0: list[float], k0: int, eu: list[float]) -> int:
+    best = max(eu)
+    tied = [a for a, v in enumerate(eu) if v >= best - EU_TIE_TOL]
     if len(tied) == 1:
-        return int(tied[0])
-    worst = payoffs[0].reshape(payoffs.shape[1], -1).min(axis=1)[tied]
-    return int(tied[np.flatnonzero(worst >= worst.max() - EU_TIE_TOL)[0]])
+        return tied[0]
+    m = len(u0) // k0
+    worst = {a: min(u0[a * m : (a + 1) * m]) for a in tied}
+    top = max(worst.values())
+    return next(a for a in tied if worst[a] >= top - EU_TIE_TOL)
 
 
 def solve(
@@ -79,25 +92,45 @@ def solve(
     """Decide the ego's action in ``game`` with ``method`` (quantum overrides optional)."""
     if method not in GAME_METHODS:
         raise GameError(f"method: unknown method {method!r}; known: {', '.join(GAME_METHODS)}")
+    shape = game.shape
     spec: CircuitSpec | None = None
     if quantum is not None:
         if method not in QUANTUM_METHODS:
             raise GameError(f"quantum: parameters only apply to {QUANTUM_METHODS}, not {method!r}")
-        spec = quantum if isinstance(quantum, CircuitSpec) else circuit_spec(method, game.shape, quantum)
-        if len(spec.operators) != game.n_players:
+        spec = quantum if isinstance(quantum, CircuitSpec) else circuit_spec(method, shape, quantum)
+        if len(spec.operators) != len(shape):
             raise GameError(
-                f"quantum.operators: {len(spec.operators)} operators for {game.n_players} players"
+                f"quantum.operators: {len(spec.operators)} operators for {len(shape)} players"
             )
     u = game.payoffs
     labels = game.actions[0]
-    dominant = strictly_dominant(u, 0)
-    pure_ne = pure_nash(u)
+    k0 = shape[0]
+    # Small games (all the driving ones) run on Python floats: cheaper than numpy calls.
+    small = u[0].size <= SMALL_GAME
+    if small:
+        flat = u.reshape(len(shape), -1).tolist()
+        dominant = dominant_flat(flat[0], k0)
+        pure_ne = pure_nash_flat(flat, shape)
+    else:
+        dominant = strictly_dominant(u, 0)
+        pure_ne = pure_nash(u)
     if dominant is not None:
-        return Decision(dominant, labels[dominant], "dominant", method, dominant, pure_ne, None, None, 0.0)
+        step = "dominant"
+        return Decision(
+            dominant, labels[dominant], step, method, dominant, pure_ne, None, None, 0.0
+        )
     if len(pure_ne) == 1:
         a = pure_ne[0][0]
         return Decision(a, labels[a], "unique_pure_ne", method, None, pure_ne, None, None, 0.0)
     p, leakage = probabilities(method, u, pure_ne, spec)
-    eu = expected_utility(u, p)
-    a = argmax_eu(u, eu)
+    if small:
+        pf = p.reshape(-1).tolist()
+        u0 = flat[0]
+        m = len(u0) // k0
+        eu_list = [sum(pf[j] * u0[j] for j in range(a * m, (a + 1) * m)) for a in range(k0)]
+        a = _argmax_flat(u0, k0, eu_list)
+        eu = np.array(eu_list)
+    else:
+        eu = expected_utility(u, p)
+        a = argmax_eu(u, eu)
     return Decision(a, labels[a], "expected_utility", method, None, pure_ne, p, eu, leakage)

@@ -75,11 +75,15 @@ class CircuitSpec:
             raise GameError(f"quantum.encoding must be one of {ENCODINGS}, got {self.encoding!r}")
         if isinstance(self.psi0, str):
             if self.psi0 != "epd":
-                raise GameError(f"quantum.psi0 must be 'epd' or a probability vector, got {self.psi0!r}")
+                raise GameError(
+                    f"quantum.psi0 must be 'epd' or a probability vector, got {self.psi0!r}"
+                )
         else:
             v = np.asarray(self.psi0, dtype=float)
             if not np.isfinite(v).all() or (v < 0).any() or abs(v.sum() - 1.0) > 1e-9:
-                raise GameError("quantum.psi0: a probability vector must be finite, >= 0 and sum to 1")
+                raise GameError(
+                    "quantum.psi0: a probability vector must be finite, >= 0 and sum to 1"
+                )
 
     def describe(self) -> dict[str, object]:
         return {
@@ -115,7 +119,9 @@ def initial_state(psi0: str | tuple[float, ...], n_qubits: int) -> np.ndarray:
 def final_state(shape: tuple[int, ...], spec: CircuitSpec) -> np.ndarray:
     """The state vector ``psi_f`` (length ``2^N``) of the circuit for a game of this shape."""
     if len(spec.operators) != len(shape):
-        raise GameError(f"quantum.operators: {len(spec.operators)} operators for {len(shape)} players")
+        raise GameError(
+            f"quantum.operators: {len(spec.operators)} operators for {len(shape)} players"
+        )
     qubits = qubits_per_player(shape)
     n_qubits = sum(qubits)
     psi = initial_state(spec.psi0, n_qubits)

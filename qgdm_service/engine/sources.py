@@ -26,6 +26,7 @@ CLASSICAL_METHODS = ("cg-ms", "cg-epd", "cg-ne")
 GAME_METHODS = QUANTUM_METHODS + CLASSICAL_METHODS
 
 
+@lru_cache(maxsize=256)
 def preset(method: str, shape: tuple[int, ...]) -> CircuitSpec:
     """The paper's circuit parameters for ``method`` on a game of this shape (spec §3)."""
     n = len(shape)
@@ -34,7 +35,9 @@ def preset(method: str, shape: tuple[int, ...]) -> CircuitSpec:
         return CircuitSpec(ops, gamma=0.0, psi0="epd")
     if method == "qgdm-g":
         if shape == (2, 2):
-            return CircuitSpec((Operator(gate="I"), Operator(gate="Y")), math.pi / 2, (0.0, 0.0, 1.0, 0.0))
+            return CircuitSpec(
+                (Operator(gate="I"), Operator(gate="Y")), math.pi / 2, (0.0, 0.0, 1.0, 0.0)
+            )
         ops = (Operator(gate="H"),) + (Operator(gate="X"),) * (n - 1)
         return CircuitSpec(ops, gamma=math.pi / 3, psi0="epd")
     raise GameError(f"method: {method!r} has no circuit; quantum methods are {QUANTUM_METHODS}")
@@ -44,7 +47,7 @@ def _operator(raw: object, where: str) -> Operator:
     if isinstance(raw, Operator):
         return raw
     if not isinstance(raw, Mapping) or set(raw) - {"gate", "theta"}:
-        raise GameError(f"{where}: expected {{\"gate\": NAME}} or {{\"theta\": NUMBER}}, got {raw!r}")
+        raise GameError(f'{where}: expected {{"gate": NAME}} or {{"theta": NUMBER}}, got {raw!r}')
     gate, theta = raw.get("gate"), raw.get("theta")
     if theta is not None and (isinstance(theta, bool) or not isinstance(theta, int | float)):
         raise GameError(f"{where}.theta: expected a number, got {theta!r}")
@@ -59,7 +62,7 @@ def _operator(raw: object, where: str) -> Operator:
 def circuit_spec(
     method: str, shape: tuple[int, ...], overrides: Mapping[str, object] | None = None
 ) -> CircuitSpec:
-    """The preset for ``method`` and ``shape`` with any of gamma/operators/psi0/encoding replaced."""
+    """The preset for ``method`` and ``shape``, any of gamma/operators/psi0/encoding replaced."""
     spec = preset(method, shape)
     if not overrides:
         return spec
@@ -104,10 +107,7 @@ def probabilities(
     """Joint distribution ``p`` (shape ``(k_0, ..., k_{n-1})``) and leakage for step 3."""
     shape = payoffs.shape[1:]
     if method in QUANTUM_METHODS:
-        if spec is None:
-            spec = preset(method, shape)
-        # A circuit for another shape would silently read out nonsense: refuse it.
-        return distribution(shape, spec)
+        return distribution(shape, preset(method, shape) if spec is None else spec)
     if method == "cg-epd":
         return _uniform(shape), 0.0
     if method == "cg-ne":
