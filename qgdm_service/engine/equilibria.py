@@ -7,8 +7,9 @@ All functions take the payoff array of a :class:`~qgdm_service.engine.game.Game`
   system, batched), plus singular supports by least squares;
 * 3 players with 2 actions each: closed form — every pair of players mixing against a pure third
   player, and all three mixing (the indifference conditions reduce to one quadratic);
-* anything larger: pure equilibria plus a numerical search (``scipy.optimize.least_squares``
-  on every equal-size support profile), which may miss equilibria.
+* anything larger: exact for every equilibrium in which some player plays a pure action (that
+  player is fixed and the smaller game solved recursively), plus a numerical search
+  (``scipy.optimize.least_squares``) for those in which every player mixes, which may miss some.
 
 Every equilibrium returned has been verified: no player gains more than ``REGRET_TOL`` by a
 unilateral deviation. Probabilities within ``PROB_TOL`` of zero are snapped to zero, so no
@@ -176,7 +177,7 @@ def mixed_nash(payoffs: np.ndarray) -> list[MixedEquilibrium]:
         return _two_player(payoffs)
     if shape == (2, 2, 2):
         return _binary_equilibria(payoffs, _three_player_binary_candidates)
-    return _numeric(payoffs)
+    return _reduced(payoffs)
 
 
 def select_cg_ms(payoffs: np.ndarray, equilibria: list[MixedEquilibrium]) -> MixedEquilibrium:
@@ -488,35 +489,50 @@ def _quadratic_roots(c: float, b: float, a: float) -> list[float] | None:
     return roots
 
 
-def _numeric(payoffs: np.ndarray) -> list[MixedEquilibrium]:
-    """Pure equilibria plus a least-squares search on every equal-size support profile."""
+def _reduced(payoffs: np.ndarray) -> list[MixedEquilibrium]:
+    """Equilibria of a larger game: exact where some player is pure, numeric where all mix.
+
+    Fixing a player to a pure action leaves a smaller game solved recursively (exactly, down to
+    2 players or 2x2x2); each of its equilibria is kept if the fixed action is a best response.
+    Equilibria where every player mixes are searched with least squares from the uniform start
+    on every profile of supports of size >= 2.
+    """
     from scipy.optimize import least_squares
 
+    n = payoffs.shape[0]
     shape = payoffs.shape[1:]
     found = _Collector(payoffs)
     for profile in pure_nash(payoffs):
         found.offer(_pure_as_mixed(profile, shape).strategies)
-    for m in range(2, min(shape) + 1):
-        for supports in product(*(combinations(range(k), m) for k in shape)):
+    for k in range(n):
+        others = np.delete(payoffs, k, axis=0)
+        for s in range(shape[k]):
+            for eq in mixed_nash(np.take(others, s, axis=k + 1)):
+                strategies = list(eq.strategies)
+                strategies.insert(k, np.eye(shape[k])[s])
+                found.offer(strategies)
+    mixing = [[sup for m in range(2, k + 1) for sup in combinations(range(k), m)] for k in shape]
+    for supports in product(*mixing):
+        offsets = np.cumsum([0] + [len(sup) for sup in supports])
 
-            def unpack(z: np.ndarray, supports: tuple = supports, m: int = m) -> list[np.ndarray]:
-                strategies = []
-                for i, sup in enumerate(supports):
-                    s = np.zeros(shape[i])
-                    s[list(sup)] = z[i * m : (i + 1) * m]
-                    strategies.append(s)
-                return strategies
+        def unpack(z: np.ndarray, supports: tuple = supports, offsets=offsets) -> list[np.ndarray]:
+            strategies = []
+            for i, sup in enumerate(supports):
+                s = np.zeros(shape[i])
+                s[list(sup)] = z[offsets[i] : offsets[i + 1]]
+                strategies.append(s)
+            return strategies
 
-            def residual(z: np.ndarray, supports: tuple = supports) -> np.ndarray:
-                strategies = tuple(unpack(z))
-                res = []
-                for i, sup in enumerate(supports):
-                    v = action_values(payoffs, strategies, i)[list(sup)]
-                    res.extend(v[1:] - v[0])
-                    res.append(strategies[i].sum() - 1.0)
-                return np.array(res)
+        def residual(z: np.ndarray, supports: tuple = supports) -> np.ndarray:
+            strategies = tuple(unpack(z))
+            res = []
+            for i, sup in enumerate(supports):
+                v = action_values(payoffs, strategies, i)[list(sup)]
+                res.extend(v[1:] - v[0])
+                res.append(strategies[i].sum() - 1.0)
+            return np.array(res)
 
-            z0 = np.full(len(shape) * m, 1.0 / m)
-            sol = least_squares(residual, z0, bounds=(0.0, 1.0), xtol=1e-15, ftol=1e-15, gtol=1e-15)
-            found.offer(unpack(sol.x))
+        z0 = np.concatenate([np.full(len(sup), 1.0 / len(sup)) for sup in supports])
+        sol = least_squares(residual, z0, bounds=(0.0, 1.0), xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        found.offer(unpack(sol.x))
     return found.found
