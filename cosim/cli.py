@@ -1,15 +1,191 @@
-"""`qgdm-cosim`: not yet available (see the project's issues)."""
+"""``qgdm-cosim``: SUMO co-simulation of the decision service (merge and roundabout networks).
 
+``qgdm-cosim run --network merge --demand high --method qgdm-g --egos 10 --duration 600
+--seed 1 --out results/merge-high`` runs one simulation (``--runs R``: R of them, seeds
+``seed .. seed+R-1``, over ``--workers`` processes: libsumo holds one simulation per process).
+Decisions come from an in-process client (default) or a running ``qgdm serve``
+(``--connect tcp/127.0.0.1:7447``). Results: ``<out>/episodes.jsonl`` (one row per ego trip),
+``<out>/network.jsonl`` (one summary per run), ``<out>/run.json`` (settings); a re-run skips
+runs whose trips are all stored.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
 import sys
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
+
+from qgdm_service.evaluation.metrics import summarise
+from qgdm_service.evaluation.store import ResultsStore
+from qgdm_service.world.schema import METHODS
+
+from .runner import RunConfig, Runner, RunResult, config_dict, print_progress
+from .session import DEMAND_LEVELS, NETWORK_NAMES, SessionError
+
+NETWORK_FILE = "network.jsonl"
 
 
-def main() -> int:
-    print(
-        "qgdm-cosim: not yet available in this version;"
-        " use 'qgdm solve' for the engine.",
-        file=sys.stderr,
+def _positive(kind: type):
+    def parse(text: str):
+        value = kind(text)
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+        return value
+
+    return parse
+
+
+def _share(text: str) -> float:
+    value = float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {text}")
+    return value
+
+
+def _params(text: str) -> dict:
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"not JSON: {exc}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError("must be a JSON object")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of ``qgdm-cosim``."""
+    parser = argparse.ArgumentParser(prog="qgdm-cosim", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    run = commands.add_parser("run", help="run co-simulations and store one row per ego trip")
+    run.add_argument("--network", choices=NETWORK_NAMES, default="merge")
+    run.add_argument("--demand", choices=DEMAND_LEVELS, default="high")
+    run.add_argument("--method", choices=METHODS, default="qgdm-g")
+    run.add_argument("--egos", type=_positive(int), default=10, help="egos per run")
+    run.add_argument("--duration", type=_positive(float), default=600.0,
+                     help="simulated seconds over which egos are inserted (the run then goes "
+                     "on until every ego's trip has ended)")  # fmt: skip
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--runs", type=_positive(int), default=1, help="runs, seeds seed, seed+1, ...")
+    run.add_argument("--out", type=Path, required=True, help="results folder")
+    source = run.add_mutually_exclusive_group()
+    source.add_argument(
+        "--in-process", action="store_true", help="decide in this process (default)"
     )
-    return 1
+    source.add_argument("--connect", action="append", metavar="ENDPOINT",
+                        help="Zenoh endpoint of a qgdm serve replica or router "
+                        "(repeatable)")  # fmt: skip
+    run.add_argument("--timeout", type=_positive(float), default=0.5,
+                     help="deadline of one batch of decisions over Zenoh, s")  # fmt: skip
+    run.add_argument("--workers", type=_positive(int), default=1, help="parallel processes")
+    run.add_argument("--warmup", type=float, default=60.0, help="s of traffic before egos")
+    run.add_argument("--step-length", type=_positive(float), default=0.1)
+    run.add_argument("--decision-period", type=_positive(float), default=1.0)
+    run.add_argument("--irrational-share", type=_share, default=0.2,
+                     help="share of background drivers with random accelerations "
+                     "near egos")  # fmt: skip
+    run.add_argument("--stuck-time", type=_positive(float), default=60.0)
+    run.add_argument("--trip-timeout", type=_positive(float), default=300.0)
+    run.add_argument("--params", type=_params, default={}, help="world-state params (JSON)")
+    run.add_argument("--quiet", action="store_true", help="no progress lines")
+    return parser
+
+
+def _config(args: argparse.Namespace) -> RunConfig:
+    return RunConfig(
+        network=args.network,
+        demand=args.demand,
+        method=args.method,
+        egos=args.egos,
+        duration=args.duration,
+        seed=args.seed,
+        warmup=args.warmup,
+        step_length=args.step_length,
+        decision_period=args.decision_period,
+        irrational_share=args.irrational_share,
+        stuck_time=args.stuck_time,
+        trip_timeout=args.trip_timeout,
+        params=args.params,
+    )
+
+
+def run_one(
+    config: RunConfig, connect: Sequence[str] | None, timeout: float, quiet: bool
+) -> RunResult:
+    """One run with its own client (also the worker entry point: picklable arguments)."""
+    from qgdm_service.service.client import InProcessClient, QGDMClient
+
+    client = QGDMClient(connect=list(connect), timeout=timeout) if connect else InProcessClient()
+    with client:
+        progress = None if quiet else print_progress
+        return Runner(config, client, progress).run()
+
+
+def _episodes(config: RunConfig, run_index: int) -> set[tuple[str, str, int]]:
+    scenario = "merge" if config.network == "merge" else "roundabout"
+    first = run_index * config.egos
+    return {(scenario, config.method, first + i) for i in range(config.egos)}
+
+
+def _store(store: ResultsStore, result: RunResult, run_index: int, egos: int) -> None:
+    for trip in result.trips:
+        trip.episode += run_index * egos
+        store.append(trip)
+    with (store.run_dir / NETWORK_FILE).open("a") as handle:
+        handle.write(json.dumps({"run": run_index, **result.network}, sort_keys=True) + "\n")
+
+
+def command_run(args: argparse.Namespace) -> int:
+    """``qgdm-cosim run``: the runs not stored yet, then a summary of everything stored."""
+    base = _config(args)
+    store = ResultsStore(args.out)
+    done = store.done()
+    todo = [i for i in range(args.runs) if not _episodes(base, i) <= done]
+    store.write_run({"cosim": {**config_dict(base), "runs": args.runs}})
+    configs = [(i, replace(base, seed=base.seed + i)) for i in todo]
+    if len(todo) < args.runs:
+        print(
+            f"qgdm-cosim: {args.runs - len(todo)} run(s) already stored, skipped", file=sys.stderr
+        )
+    try:
+        if args.workers > 1 and len(configs) > 1:
+            context = multiprocessing.get_context("spawn")
+            with context.Pool(min(args.workers, len(configs))) as pool:
+                jobs = [
+                    (i, pool.apply_async(run_one, (c, args.connect, args.timeout, args.quiet)))
+                    for i, c in configs
+                ]
+                for i, job in jobs:
+                    _store(store, job.get(), i, base.egos)
+        else:
+            for i, config in configs:
+                _store(store, run_one(config, args.connect, args.timeout, args.quiet), i, base.egos)
+    except (SessionError, OSError) as exc:
+        print(f"qgdm-cosim run: error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a rejected state or a service error: readable, not a traceback
+        print(f"qgdm-cosim run: error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+    for summary in summarise(store.records()):
+        print(
+            f"{summary.scenario} {summary.method}: {summary.episodes} trips, "
+            f"CR {summary.cr:.3f} [{summary.cr_ci[0]:.3f}, {summary.cr_ci[1]:.3f}], "
+            f"SR {summary.sr:.3f} [{summary.sr_ci[0]:.3f}, {summary.sr_ci[1]:.3f}], "
+            f"stuck {summary.stuck}, timeout {summary.timeout}, "
+            f"mean speed {summary.speed:.2f} m/s, {summary.decisions} decisions "
+            f"({summary.decision_ms:.2f} ms each)"
+        )
+    print(f"results in {args.out}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``qgdm-cosim`` console script."""
+    args = build_parser().parse_args(argv)
+    return command_run(args)
 
 
 if __name__ == "__main__":

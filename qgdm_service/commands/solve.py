@@ -33,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     try:
         request = json.loads(raw, parse_constant=_reject_constant)
-    except (ValueError, UnicodeDecodeError) as exc:
+    except (ValueError, UnicodeDecodeError, RecursionError) as exc:
         return fail("solve", f"invalid JSON: {exc}")
     if not isinstance(request, dict):
         return fail("solve", "expected a JSON object {actions, payoffs, method, quantum?}")

@@ -31,7 +31,10 @@ class Game:
     ) -> Game:
         """Validate and build a game; labels default to ``"a0", "a1", ...`` per player."""
         try:
-            u = np.array(payoffs, dtype=float)
+            raw = np.asarray(payoffs)
+            if raw.dtype.kind not in "iuf":  # strings, booleans, None, ragged lists
+                raise ValueError(f"entries of type {raw.dtype}")
+            u = np.array(raw, dtype=float)
         except (TypeError, ValueError) as exc:
             raise GameError(f"payoffs: not a rectangular array of numbers ({exc})") from None
         if u.ndim < 2:

@@ -98,10 +98,7 @@ def solve(
         if method not in QUANTUM_METHODS:
             raise GameError(f"quantum: parameters only apply to {QUANTUM_METHODS}, not {method!r}")
         spec = quantum if isinstance(quantum, CircuitSpec) else circuit_spec(method, shape, quantum)
-        if len(spec.operators) != len(shape):
-            raise GameError(
-                f"quantum.operators: {len(spec.operators)} operators for {len(shape)} players"
-            )
+        spec.check_shape(shape)
     u = game.payoffs
     labels = game.actions[0]
     k0 = shape[0]

@@ -85,6 +85,26 @@ class CircuitSpec:
                     "quantum.psi0: a probability vector must be finite, >= 0 and sum to 1"
                 )
 
+    def check_shape(self, shape: tuple[int, ...]) -> None:
+        """Refuse a circuit that cannot read out a game of this shape (before anything runs)."""
+        if len(self.operators) != len(shape):
+            raise GameError(
+                f"quantum.operators: {len(self.operators)} operators for {len(shape)} players"
+            )
+        qubits = qubits_per_player(shape)
+        if not isinstance(self.psi0, str) and len(self.psi0) != 1 << sum(qubits):
+            raise GameError(
+                f"quantum.psi0 has {len(self.psi0)} entries; the circuit has"
+                f" {1 << sum(qubits)} basis states"
+            )
+        if self.encoding == "hamming" and any(
+            k != q + 1 for k, q in zip(shape, qubits, strict=True)
+        ):
+            raise GameError(
+                "quantum.encoding: hamming reads a player's action as its number of 1 bits, so it"
+                f" needs k_i = qubits + 1 (2 or 3 actions); the game has {shape}"
+            )
+
     def describe(self) -> dict[str, object]:
         return {
             "gamma": self.gamma,
