@@ -10,7 +10,10 @@ from collections.abc import Sequence
 from . import __version__
 
 # Each module defines ``register(subparsers)``; its sub-commands set ``func(args) -> int``.
-COMMAND_MODULES = ("qgdm_service.commands.solve",)
+COMMAND_MODULES = (
+    "qgdm_service.commands.solve",
+    "qgdm_service.commands.world",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

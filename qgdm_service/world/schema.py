@@ -16,6 +16,7 @@ One simulator-agnostic snapshot carries highway-env and SUMO traffic alike. Conv
   vehicles; roundabout: the ego's entry point), ``null`` if it approaches none.
 
 Field names are a contract; fields may be added, never renamed. Every message carries ``schema``.
+The field descriptions below are exported by ``qgdm schema``; docs/protocol.md explains them.
 """
 
 from __future__ import annotations
@@ -49,80 +50,162 @@ Size = Annotated[float, msgspec.Meta(gt=0.0, le=100.0)]
 Id = Annotated[str, msgspec.Meta(min_length=1, max_length=128)]
 
 
+def _doc(text: str) -> msgspec.Meta:
+    """A field description for the exported JSON Schema."""
+    return msgspec.Meta(description=text)
+
+
 class Vehicle(msgspec.Struct, forbid_unknown_fields=False):
     """One vehicle of the snapshot (see the module docstring for the frames)."""
 
-    id: Id
-    lane: Annotated[int, msgspec.Meta(ge=-1, le=15)]
-    s: Metres
-    speed: Speed
-    d: Metres = 0.0
-    accel: Accel = 0.0
-    heading: Angle = 0.0
-    length: Size = 5.0
-    width: Size = 2.0
-    conflict_distance: Metres | None = None
+    id: Annotated[Id, _doc("Unique id of the vehicle within this message.")]
+    lane: Annotated[
+        int,
+        msgspec.Meta(ge=-1, le=15),
+        _doc(
+            "Lane index: 0 = right-most lane of the main road / ring, counting leftwards; "
+            "-1 = on-ramp / acceleration lane (merge) or approach road (roundabout)."
+        ),
+    ]
+    s: Annotated[
+        Metres,
+        _doc(
+            "Longitudinal position of the vehicle's centre, m. merge / highway: common frame "
+            "along the main road; roundabout: along the vehicle's own path."
+        ),
+    ]
+    speed: Annotated[Speed, _doc("Speed along its lane, m/s.")]
+    d: Annotated[
+        Metres, _doc("Lateral offset from its lane's centre, m, positive to the left.")
+    ] = 0.0
+    accel: Annotated[Accel, _doc("Longitudinal acceleration, m/s^2.")] = 0.0
+    heading: Annotated[
+        Angle, _doc("Heading relative to its lane's direction, rad, positive to the left.")
+    ] = 0.0
+    length: Annotated[Size, _doc("Vehicle length, m.")] = 5.0
+    width: Annotated[Size, _doc("Vehicle width, m.")] = 2.0
+    conflict_distance: Annotated[
+        Metres | None,
+        _doc(
+            "Distance from the vehicle's front to the conflict point it approaches, m "
+            "(merge: end of the acceleration lane for the ego, merge zone for main-road "
+            "vehicles; roundabout: the ego's entry point); null if none."
+        ),
+    ] = None
 
 
 class Road(msgspec.Struct, forbid_unknown_fields=False):
     """The road facts a scenario needs."""
 
-    lane_count: Annotated[int, msgspec.Meta(ge=1, le=16)]
-    lane_width: Size = 4.0
-    speed_limit: Annotated[float, msgspec.Meta(gt=0.0, le=150.0)] = 30.0
-    merge_end_distance: Metres | None = None
-    """Merge: distance from the ego's front to the end of the acceleration lane."""
+    lane_count: Annotated[
+        int,
+        msgspec.Meta(ge=1, le=16),
+        _doc(
+            "Lanes of the main road (of the ring, in a roundabout); valid lanes are "
+            "-1 .. lane_count - 1."
+        ),
+    ]
+    lane_width: Annotated[Size, _doc("Lane width, m.")] = 4.0
+    speed_limit: Annotated[
+        float, msgspec.Meta(gt=0.0, le=150.0), _doc("Speed limit of the main road, m/s.")
+    ] = 30.0
+    merge_end_distance: Annotated[
+        Metres | None,
+        _doc(
+            "merge, required while the ego is on the acceleration lane (lane -1): distance "
+            "from the ego's front to the end of that lane, m (negative: past it)."
+        ),
+    ] = None
 
 
 class WorldState(msgspec.Struct, forbid_unknown_fields=False):
     """A snapshot of traffic around one ego vehicle: what the service decides on."""
 
-    request_id: Annotated[str, msgspec.Meta(max_length=128)]
-    time: Annotated[float, msgspec.Meta(ge=0.0, le=1e9)]
-    scenario: Scenario
-    method: str
-    ego_id: Id
-    vehicles: Annotated[list[Vehicle], msgspec.Meta(min_length=1, max_length=MAX_VEHICLES)]
-    road: Road
-    schema: str = WORLD_SCHEMA
-    params: dict[str, Any] = msgspec.field(default_factory=dict)
+    request_id: Annotated[
+        str,
+        msgspec.Meta(max_length=128),
+        _doc("Caller's id of this request, echoed in the decision or error."),
+    ]
+    time: Annotated[
+        float, msgspec.Meta(ge=0.0, le=1e9), _doc("Simulation time of the snapshot, s.")
+    ]
+    scenario: Annotated[Scenario, _doc("Which game to build: merge, roundabout or highway.")]
+    method: Annotated[
+        str,
+        msgspec.Meta(extra_json_schema={"enum": list(METHODS)}),
+        _doc("Decision method: a game method or a baseline."),
+    ]
+    ego_id: Annotated[Id, _doc("Id of the vehicle to decide for; must be among vehicles.")]
+    vehicles: Annotated[
+        list[Vehicle],
+        msgspec.Meta(min_length=1, max_length=MAX_VEHICLES),
+        _doc("The ego and the traffic around it; ids unique."),
+    ]
+    road: Annotated[Road, _doc("Road facts of the scenario.")]
+    schema: Annotated[
+        str, _doc(f"Message schema version; must be {WORLD_SCHEMA!r} (absent means it).")
+    ] = WORLD_SCHEMA
+    params: Annotated[
+        dict[str, Any],
+        _doc("Method / scenario options (an object; keys are checked by the decision)."),
+    ] = msgspec.field(default_factory=dict)
 
 
 class GameInfo(msgspec.Struct):
     """The game the decision was taken in: action labels per player and the payoff array."""
 
-    actions: list[list[str]]
-    payoffs: list[Any]
+    actions: Annotated[list[list[str]], _doc("Action labels per player (player 0 = ego).")]
+    payoffs: Annotated[
+        list[Any], _doc("Payoff array of shape (n, k_0, ..., k_{n-1}) as nested lists.")
+    ]
 
 
 class DecisionMsg(msgspec.Struct, omit_defaults=False):
     """The service's answer for one world state."""
 
-    request_id: str
-    ego_id: str
-    maneuver: Maneuver
-    target_accel: float
-    target_speed: float
-    target_lane: int
-    method: str
-    step: str
-    players: list[str]
-    elapsed_us: float
-    game: GameInfo | None = None
-    dominant: int | None = None
-    pure_ne: list[list[int]] = msgspec.field(default_factory=list)
-    joint_probabilities: list[Any] | None = None
-    expected_utility: list[float] | None = None
-    leakage: float = 0.0
-    fallback: bool = False
-    schema: str = DECISION_SCHEMA
+    request_id: Annotated[str, _doc("The request's request_id.")]
+    ego_id: Annotated[str, _doc("The request's ego_id.")]
+    maneuver: Annotated[Maneuver, _doc("The ego's maneuver.")]
+    target_accel: Annotated[float, _doc("Longitudinal acceleration to apply, m/s^2.")]
+    target_speed: Annotated[float, _doc("Speed to aim for, m/s.")]
+    target_lane: Annotated[int, _doc("Lane to be in (same numbering as the request).")]
+    method: Annotated[str, _doc("Method that decided (the request's method).")]
+    step: Annotated[
+        str,
+        _doc(
+            "What decided: dominant, unique_pure_ne or expected_utility (the pipeline step, "
+            "game methods); baseline (cor-mp, idm, mobil, idm-mobil)."
+        ),
+    ]
+    players: Annotated[list[str], _doc("Vehicle ids of the game's players, ego first.")]
+    elapsed_us: Annotated[float, _doc("Time the decision took inside the service, µs.")]
+    game: Annotated[
+        GameInfo | None, _doc("The game played (game methods, cor-mp); null for idm / mobil.")
+    ] = None
+    dominant: Annotated[int | None, _doc("Ego's strictly dominant action, if any.")] = None
+    pure_ne: Annotated[list[list[int]], _doc("All pure Nash equilibria (action indices).")] = (
+        msgspec.field(default_factory=list)
+    )
+    joint_probabilities: Annotated[
+        list[Any] | None, _doc("Joint distribution p over profiles (step 3), nested lists.")
+    ] = None
+    expected_utility: Annotated[
+        list[float] | None, _doc("EU per ego action (step 3; cor-mp: its utility per ego action).")
+    ] = None
+    leakage: Annotated[float, _doc("Circuit mass outside valid profiles.")] = 0.0
+    fallback: Annotated[
+        bool, _doc("True if a fallback rule decided instead of the requested method.")
+    ] = False
+    schema: Annotated[str, _doc(f"Message schema version: {DECISION_SCHEMA!r}.")] = DECISION_SCHEMA
 
 
 class ErrorMsg(msgspec.Struct):
     """A structured rejection: a stable ``code``, a readable ``message``, the JSON ``path``."""
 
-    code: str
-    message: str
-    path: str = "$"
-    request_id: str | None = None
-    schema: str = ERROR_SCHEMA
+    code: Annotated[str, _doc("Stable error code (see docs/protocol.md).")]
+    message: Annotated[str, _doc("Human-readable explanation.")]
+    path: Annotated[str, _doc("JSON path of the offending value, e.g. $.vehicles[3].length.")] = "$"
+    request_id: Annotated[str | None, _doc("The request's request_id when it could be read.")] = (
+        None
+    )
+    schema: Annotated[str, _doc(f"Message schema version: {ERROR_SCHEMA!r}.")] = ERROR_SCHEMA

@@ -1,0 +1,360 @@
+"""Wire codec: world-state bytes in, decision or structured error bytes out.
+
+``decode_world_state`` turns a payload into a vetted :class:`WorldState` or raises
+:class:`WorldError` with a stable ``code`` and the JSON ``path`` of the offending value;
+``handle`` is the whole request (decode, decide, encode) and never raises.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import msgspec
+
+from .schema import (
+    MAX_PAYLOAD_BYTES,
+    MAX_VEHICLES,
+    METHODS,
+    SCENARIOS,
+    WORLD_SCHEMA,
+    DecisionMsg,
+    ErrorMsg,
+    WorldState,
+)
+
+ERROR_CODES = (
+    "payload_too_large",
+    "malformed_json",
+    "invalid_type",
+    "missing_field",
+    "invalid_value",
+    "non_finite",
+    "unknown_scenario",
+    "unknown_method",
+    "unknown_ego",
+    "duplicate_vehicle_id",
+    "too_many_vehicles",
+    "unsupported_schema",
+    "internal",
+)
+
+
+class WorldError(Exception):
+    """A rejected message: stable ``code``, readable ``message``, JSON ``path`` of the value."""
+
+    def __init__(
+        self, code: str, message: str, path: str = "$", request_id: str | None = None
+    ) -> None:
+        super().__init__(f"{code} at {path}: {message}")
+        self.code = code
+        self.message = message
+        self.path = path
+        self.request_id = request_id
+
+    def to_msg(self, request_id: str | None = None) -> ErrorMsg:
+        """The error reply; ``request_id`` defaults to the one read from the rejected payload."""
+        return ErrorMsg(
+            code=self.code,
+            message=self.message,
+            path=self.path,
+            request_id=self.request_id if request_id is None else request_id,
+        )
+
+
+class _Header(msgspec.Struct):
+    """The two fields read from a payload that failed to decode (for the error reply)."""
+
+    request_id: Any = None
+    schema: Any = None
+
+
+_ENCODER = msgspec.json.Encoder()
+_WORLD_DECODER = msgspec.json.Decoder(WorldState)
+_DECISION_DECODER = msgspec.json.Decoder(DecisionMsg)
+_ERROR_DECODER = msgspec.json.Decoder(ErrorMsg)
+_HEADER_DECODER = msgspec.json.Decoder(_Header)
+
+_AT_PATH = re.compile(r" - at `(\$[^`]*)`$")
+_MISSING = re.compile(r"^Object missing required field `([^`]+)`$")
+_BAD_TYPE = re.compile(r"^Expected `[^`]+`, got `[^`]+`$")
+_BAD_ENUM = re.compile(r"^Invalid enum value ")
+_MALFORMED_AT = re.compile(r"\(byte (\d+)\)")
+_NON_FINITE_TOKENS = (b"NaN", b"Infinity")
+_IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def encode(msg: msgspec.Struct) -> bytes:
+    """The JSON bytes of a schema message."""
+    return _ENCODER.encode(msg)
+
+
+def decode_world_state(payload: bytes | str) -> WorldState:
+    """Parse and vet one world-state message; raise :class:`WorldError` on anything invalid."""
+    if isinstance(payload, str):
+        try:
+            payload = payload.encode()
+        except UnicodeEncodeError as exc:
+            raise WorldError("malformed_json", f"payload is not valid UTF-8: {exc}") from None
+    if len(payload) > MAX_PAYLOAD_BYTES:
+        raise WorldError(
+            "payload_too_large",
+            f"payload is {len(payload)} bytes; the limit is {MAX_PAYLOAD_BYTES}",
+        )
+    try:
+        state = _WORLD_DECODER.decode(payload)
+    except msgspec.DecodeError as exc:
+        raise _rejection(payload, exc) from None
+    except RecursionError:
+        raise _too_deep() from None
+    _vet(state)
+    return state
+
+
+def decode_decision(payload: bytes) -> DecisionMsg:
+    """Parse a decision reply; raise :class:`WorldError` if it is not one."""
+    try:
+        return _DECISION_DECODER.decode(payload)
+    except msgspec.DecodeError as exc:
+        raise _translate(payload, exc) from None
+    except RecursionError:
+        raise _too_deep() from None
+
+
+def decode_error(payload: bytes) -> ErrorMsg:
+    """Parse an error reply; raise :class:`WorldError` if it is not one."""
+    try:
+        return _ERROR_DECODER.decode(payload)
+    except msgspec.DecodeError as exc:
+        raise _translate(payload, exc) from None
+    except RecursionError:
+        raise _too_deep() from None
+
+
+_decide: Callable[[WorldState], DecisionMsg] | None = None
+
+
+def handle(payload: bytes) -> tuple[bytes, bool]:
+    """One request: ``(decision JSON, True)`` or ``(error JSON, False)``; never raises."""
+    global _decide
+    request_id = None
+    try:
+        state = decode_world_state(payload)
+        request_id = state.request_id
+        if _decide is None:  # imported late: decide.py imports WorldError from this module
+            from .decide import decide as _decide
+        decision = _decide(state)
+        _check_finite(decision)
+        return _ENCODER.encode(decision), True
+    except WorldError as exc:
+        return _encode_error(exc.to_msg(request_id)), False
+    except Exception as exc:
+        text = " ".join(str(exc).split())
+        error = ErrorMsg("internal", f"{type(exc).__name__}: {text}", request_id=request_id)
+        return _encode_error(error), False
+
+
+def _encode_error(error: ErrorMsg) -> bytes:
+    """Encode an error reply, even one whose text cannot be encoded as UTF-8."""
+    try:
+        return _ENCODER.encode(error)
+    except UnicodeEncodeError:
+        error.message = error.message.encode("utf-8", "replace").decode()
+        error.request_id = None
+        return _ENCODER.encode(error)
+
+
+def _check_finite(decision: DecisionMsg) -> None:
+    """Refuse to send a NaN or infinity (JSON would carry it as null)."""
+    values = [decision.target_accel, decision.target_speed, decision.elapsed_us]
+    values.extend(decision.expected_utility or ())
+    if not all(map(math.isfinite, values)):
+        raise ValueError(f"decision for {decision.request_id!r} holds a non-finite number")
+
+
+def _vet(state: WorldState) -> None:
+    """The checks a type cannot express: version, method, ids, lanes, scenario road facts."""
+    rid = state.request_id
+    if state.schema != WORLD_SCHEMA:
+        raise _unsupported(state.schema, rid)
+    if state.method not in METHODS:
+        raise WorldError(
+            "unknown_method",
+            f"unknown method {state.method!r}; expected one of {', '.join(METHODS)}",
+            "$.method",
+            rid,
+        )
+    lane_count = state.road.lane_count
+    seen: set[str] = set()
+    for i, vehicle in enumerate(state.vehicles):
+        if vehicle.id in seen:
+            raise WorldError(
+                "duplicate_vehicle_id",
+                f"vehicle id {vehicle.id!r} appears more than once",
+                f"$.vehicles[{i}].id",
+                rid,
+            )
+        seen.add(vehicle.id)
+        if vehicle.lane >= lane_count:
+            raise WorldError(
+                "invalid_value",
+                f"lane {vehicle.lane} does not exist: road.lane_count is {lane_count} "
+                f"(lanes -1 .. {lane_count - 1})",
+                f"$.vehicles[{i}].lane",
+                rid,
+            )
+    if state.ego_id not in seen:
+        raise WorldError(
+            "unknown_ego", f"ego_id {state.ego_id!r} is not among the vehicles", "$.ego_id", rid
+        )
+    if state.scenario == "merge" and state.road.merge_end_distance is None:
+        ego_lane = next(v.lane for v in state.vehicles if v.id == state.ego_id)
+        if ego_lane < 0:
+            raise WorldError(
+                "missing_field",
+                "an ego on the acceleration lane (lane -1) of a merge needs "
+                "road.merge_end_distance",
+                "$.road.merge_end_distance",
+                rid,
+            )
+
+
+def _too_deep() -> WorldError:
+    return WorldError("malformed_json", "JSON nested too deeply")
+
+
+def _unsupported(version: str, request_id: str | None) -> WorldError:
+    return WorldError(
+        "unsupported_schema",
+        f"schema {version!r} is not supported; this service speaks {WORLD_SCHEMA!r}",
+        "$.schema",
+        request_id,
+    )
+
+
+def _rejection(payload: bytes, exc: msgspec.DecodeError) -> WorldError:
+    """The error for a world state msgspec refused, with its request_id when readable."""
+    payload = bytes(payload)
+    error = _translate(payload, exc)
+    header = _read_header(payload)
+    if header is not None:
+        if isinstance(header.schema, str) and header.schema != WORLD_SCHEMA:
+            error = _unsupported(header.schema, None)  # a newer message is not a broken one
+        if isinstance(header.request_id, str):
+            error.request_id = header.request_id[:128]
+    return error
+
+
+def _read_header(payload: bytes) -> _Header | None:
+    try:
+        return _HEADER_DECODER.decode(payload)
+    except RecursionError:
+        return None
+    except msgspec.DecodeError:
+        tree = _lenient_tree(payload)  # e.g. a NaN token makes the payload invalid JSON
+        if not isinstance(tree, dict):
+            return None
+        return _Header(tree.get("request_id"), tree.get("schema"))
+
+
+def _translate(payload: bytes, exc: msgspec.DecodeError) -> WorldError:
+    """Map a msgspec error (its text names the path) to a stable code and path."""
+    payload = bytes(payload)
+    text = str(exc)
+    if not isinstance(exc, msgspec.ValidationError):
+        at = _MALFORMED_AT.search(text)
+        if at and payload[int(at.group(1)) :].startswith(_NON_FINITE_TOKENS):
+            path = _token_path(payload, int(at.group(1)))
+            return WorldError("non_finite", "NaN and Infinity are not JSON numbers", path)
+        return WorldError("malformed_json", text)
+    found = _AT_PATH.search(text)
+    path = found.group(1) if found else "$"
+    detail = text[: found.start()] if found else text
+    missing = _MISSING.match(detail)
+    if missing:
+        field = missing.group(1)
+        return WorldError(
+            "missing_field", f"required field {field!r} is missing", _join(path, field)
+        )
+    if detail == "Number out of range":
+        infinite = _overflow_path(payload, path)
+        if infinite is not None:
+            return WorldError("non_finite", "number overflows to infinity", infinite)
+        return WorldError("invalid_value", "number out of range", path)
+    if _BAD_TYPE.match(detail):
+        return WorldError("invalid_type", _json_words(detail), path)
+    if _BAD_ENUM.match(detail) and path == "$.scenario":
+        return WorldError(
+            "unknown_scenario",
+            f"{detail}; expected one of {', '.join(SCENARIOS)}",
+            path,
+        )
+    if path == "$.vehicles" and f"length <= {MAX_VEHICLES}" in detail:
+        return WorldError("too_many_vehicles", f"at most {MAX_VEHICLES} vehicles", path)
+    return WorldError("invalid_value", _json_words(detail), path)
+
+
+_JSON_NAMES = {"float": "number", "int": "integer", "str": "string", "bool": "boolean"}
+_QUOTED_TYPE = re.compile(r"`(\w+)`")
+
+
+def _json_words(detail: str) -> str:
+    """msgspec's wording in JSON's terms: "Expected `float` > 0.0" -> "expected number > 0.0"."""
+    text = _QUOTED_TYPE.sub(lambda m: _JSON_NAMES.get(m.group(1), m.group(1)), detail)
+    return text[:1].lower() + text[1:]
+
+
+_INFINITE = object()
+_MARK = "\x00qgdm-non-finite\x00"
+
+
+def _lenient_tree(payload: bytes) -> Any:
+    """Parse with the stdlib, NaN / Infinity / overflowing numbers as a marker; None if invalid."""
+
+    def parse_float(token: str) -> object:
+        value = float(token)
+        return value if math.isfinite(value) else _INFINITE
+
+    try:
+        return json.loads(payload, parse_constant=lambda _t: _INFINITE, parse_float=parse_float)
+    except (ValueError, RecursionError):
+        return None
+
+
+def _paths(root: Any) -> Iterator[tuple[str, Any]]:
+    """Every (JSON path, value) of a parsed document, in document order (no recursion)."""
+    stack: list[tuple[str, Any]] = [("$", root)]
+    while stack:
+        path, node = stack.pop()
+        yield path, node
+        if isinstance(node, dict):
+            stack.extend((_join(path, k), v) for k, v in reversed(node.items()))
+        elif isinstance(node, list):
+            stack.extend((f"{path}[{i}]", v) for i, v in reversed(list(enumerate(node))))
+
+
+def _token_path(payload: bytes, offset: int) -> str:
+    """The JSON path of the NaN / Infinity token msgspec stopped at (byte ``offset``)."""
+    start = offset - 1 if payload[offset - 1 : offset] == b"-" else offset
+    end = offset + (3 if payload[offset:].startswith(b"NaN") else 8)
+    marked = payload[:start] + json.dumps(_MARK).encode() + payload[end:]
+    return next((p for p, v in _paths(_lenient_tree(marked)) if v == _MARK), "$")
+
+
+def _overflow_path(payload: bytes, reported: str) -> str | None:
+    """Where msgspec's "Number out of range" at ``reported`` is an infinity; None if it is not.
+
+    msgspec writes a dict value's path as ``[...]``: the first infinity under that prefix.
+    """
+    prefix = reported.split("[...]")[0]
+    infinite = (p for p, v in _paths(_lenient_tree(payload)) if v is _INFINITE)
+    if "[...]" not in reported:
+        return reported if reported in infinite else None
+    return next((p for p in infinite if p.startswith((f"{prefix}.", f"{prefix}["))), None)
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if _IDENTIFIER.match(key) else f"{path}[{json.dumps(key)}]"

@@ -1,0 +1,191 @@
+"""COR-MP-style payoffs: every player's value of every joint profile, in [0, 1] (spec §4).
+
+Each profile is played out over a short horizon (all profiles at once, numpy): players hold
+their action's acceleration (speed floored at 0) and lane change (a linear lateral move over
+``lane_change_time``); every other nearby vehicle keeps its speed and lane. Each player is
+then scored on safety (gap and time-to-collision to every vehicle it overlaps laterally,
+worst case over the horizon), comfort, efficiency, objective and energy, combined as
+``u = S * (w_S + (1 - w_S) * V)`` with ``V`` the weighted mean of the other resources.
+The formulas are written out in docs/payoffs.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .scenarios import Params, ScenarioGame
+
+LATERAL_COMFORT_SHARE = 0.4
+"""Share of the comfort score a full lane change costs (the rest is for acceleration)."""
+MIN_SAFE_GAP = 0.1
+"""Floor of the safe gap, m (keeps the safety score defined at standstill with s0 = 0)."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Resources:
+    """Each resource per profile and player, shape ``(P, n)``, profiles in C order."""
+
+    safety: np.ndarray
+    comfort: np.ndarray
+    efficiency: np.ndarray
+    objective: np.ndarray
+    energy: np.ndarray
+    objective_weight: np.ndarray
+    """The objective's weight (the ego's grows with urgency)."""
+    value: np.ndarray
+    """``V``: the weighted mean of comfort, efficiency, objective and energy."""
+
+
+@lru_cache(maxsize=256)
+def _layout(shape: tuple[int, ...], count: int) -> tuple[np.ndarray, ...]:
+    """Rows of a game of ``shape`` among ``count`` frame vehicles (players first).
+
+    Returns each row's frame vehicle (``offset_i + a`` is player i's trajectory under its
+    action ``a``, then one row per other vehicle), each player row's owner, each profile's
+    row per player ``(P, n)`` (profiles in C order), and for players j, i and each profile
+    the flat index of the pair (row of j, row of i) in a ``(rows, m)`` array, ``(n, P, n)``.
+    """
+    n = len(shape)
+    owner = np.repeat(np.arange(n), shape)
+    source = np.concatenate((owner, np.arange(n, count)))
+    offsets = np.concatenate(([0], np.cumsum(shape)[:-1]))
+    rows = np.indices(shape).reshape(n, -1).T + offsets
+    pairs = rows.T[:, :, None] * len(owner) + rows[None, :, :]  # (n_j, P, n_i)
+    for array in (source, owner, rows, pairs):
+        array.setflags(write=False)
+    return source, owner, rows, pairs
+
+
+@lru_cache(maxsize=64)
+def _times(horizon: float, steps: int, lane_change_time: float) -> tuple[np.ndarray, np.ndarray]:
+    """Sample times ``0..horizon`` and the share of a lane change done at each."""
+    t = np.linspace(0.0, horizon, steps + 1)
+    share = np.minimum(t / lane_change_time, 1.0)
+    t.setflags(write=False)
+    share.setflags(write=False)
+    return t, share
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _Rows:
+    """Safety per profile and player, the other resources per player-action row."""
+
+    safety: np.ndarray  # (P, n): the only resource that depends on the others' actions
+    rows: np.ndarray  # (P, n): row of each player's action in each profile
+    terms: list[tuple[float, ...]]  # per row: comfort, efficiency, objective, energy, w_O, V
+
+
+def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
+    """Predict one trajectory per player action and per other vehicle; score them."""
+    f = game.frame
+    source, owner, rows, pairs = _layout(tuple(map(len, game.actions)), len(f.ids))
+    m = len(owner)
+    count = len(source)
+    flat = [a for player in game.actions for a in player]
+    x0, y0, v0, length, width, lane = f.columns[:, source]
+    others = [0.0] * (count - m)
+    accel = np.array([a.accel for a in flat] + others)
+    lateral = np.array([a.lane_shift * f.lane_width for a in flat] + others)
+    t, share = _times(params.horizon, params.steps, params.lane_change_time)
+    # Time until a braking vehicle stops (effectively never without braking): speed floors at 0.
+    t_stop = (v0 + 1e-9) / np.maximum(-accel, 1e-12)
+    # Time first, (K+1, R): reductions over time run along the fast axis.
+    te = np.minimum(t[:, None], t_stop)  # time spent moving
+    x = x0 + te * (v0 + 0.5 * accel * te)
+    v = v0 + accel * te
+    y = y0 + share[:, None] * lateral
+    if game.scenario == "roundabout":  # an approach-road vehicle is on the ring past x = 0
+        y[(lane < 0.0) & (x + 0.5 * length >= 0.0)] = 0.0
+    safety = _pair_safety(x, y, v, length, width, m, params)  # (R, m)
+    # Player i's safety in a profile: worst of its row against traffic and the others' rows
+    # (a row against itself scores 1; rows of one player never meet in a profile).
+    between = safety.take(pairs).min(axis=0)
+    if count > m:
+        between = np.minimum(between, safety[m:].min(axis=0)[rows])
+
+    # The other resources depend on a player's own action only: a few floats per row.
+    mean_speed = (v[1:, :m].sum(axis=0) / (len(t) - 1)).tolist()
+    progress = (x[-1, :m] - x[0, :m]).tolist()
+    lanes = lane[:m].tolist()
+    desired = game.desired_speed
+    w = params.weights
+    w_c, w_e, w_n, w_o = w.comfort, w.efficiency, w.energy, w.objective
+    ego_w_o = w_o * (1.0 + params.urgency_gain * game.urgency)
+    comfort_accel, energy_power = params.comfort_accel, params.energy_power
+    long_share = 1.0 - LATERAL_COMFORT_SHARE
+    entry = game.entry_distance
+    apriori = game.apriori_lanes
+    terms = []
+    for i, action, speed, moved, lane_now in zip(
+        owner.tolist(), flat, mean_speed, progress, lanes, strict=True
+    ):
+        own_accel = action.accel
+        comfort = (
+            1.0
+            - long_share * min(abs(own_accel) / comfort_accel, 1.0)
+            - LATERAL_COMFORT_SHARE * min(abs(action.lane_shift), 1)
+        )
+        efficiency = 1.0 - min(abs(speed - desired) / desired, 1.0)
+        energy = 1.0 - min(max(own_accel, 0.0) * speed / energy_power, 1.0)
+        if i == 0 and entry is not None:  # roundabout ego: share of the way to its entry
+            objective = min(moved / max(entry, 1e-3), 1.0)
+        elif apriori[i] is None:
+            objective = 1.0
+        else:
+            objective = float(lane_now + action.lane_shift == apriori[i])
+        weight_o = ego_w_o if i == 0 else w_o
+        value = (w_c * comfort + w_e * efficiency + w_n * energy + weight_o * objective) / (
+            w_c + w_e + w_n + weight_o
+        )
+        terms.append((comfort, efficiency, objective, energy, weight_o, value))
+    return _Rows(between, rows, terms)
+
+
+def _pair_safety(
+    x: np.ndarray,
+    y: np.ndarray,
+    v: np.ndarray,
+    length: np.ndarray,
+    width: np.ndarray,
+    m: int,
+    params: Params,
+) -> np.ndarray:
+    """Worst pair score over the horizon of every row against each player row ``(R, m)``.
+
+    Vehicles not overlapping laterally score 1, and so does a row against itself.
+    """
+    dx = x[:, :, None] - x[:, None, :m]  # (K+1, R, m): row j ahead of player row i if > 0
+    dy = np.abs(y[:, :, None] - y[:, None, :m])
+    overlap = dy < 0.5 * np.add.outer(width, width[:m])
+    later = dx[1:]
+    gap = np.maximum(np.abs(later) - 0.5 * np.add.outer(length, length[:m]), 0.0)
+    # Passing through each other between two samples is a collision too.
+    gap[(later * dx[:-1] < 0.0) & overlap[:-1]] = 0.0
+    v_j = v[1:, :, None]
+    v_i = v[1:, None, :m]
+    closing = np.maximum((v_i - v_j) * np.sign(later), 0.0)  # > 0: they approach each other
+    required = params.safe_headway * np.maximum(v_i, v_j)
+    required += max(params.safe_gap, MIN_SAFE_GAP)
+    required += params.ttc_ref * closing
+    score = np.where(overlap[1:], -np.expm1(-gap / required), 1.0).min(axis=0)
+    score[np.arange(m), np.arange(m)] = 1.0
+    return score
+
+
+def resources(game: ScenarioGame, params: Params) -> Resources:
+    """Every resource of every player in every profile (the terms of :func:`payoff_array`)."""
+    r = _score_rows(game, params)
+    per_row = np.array(r.terms).T  # (6, rows)
+    return Resources(r.safety, *per_row[:, r.rows])
+
+
+def payoff_array(game: ScenarioGame, params: Params) -> np.ndarray:
+    """The game's payoffs, shape ``(n, k_0, ..., k_{n-1})``, every entry in [0, 1]."""
+    r = _score_rows(game, params)
+    w_s = params.weights.safety
+    kept = np.array([w_s + (1.0 - w_s) * term[-1] for term in r.terms])
+    u = r.safety * kept[r.rows]
+    return u.T.reshape((len(game.actions), *(len(a) for a in game.actions)))

@@ -1,0 +1,458 @@
+"""World state -> game: who plays, what each player may do, and the frame they move in.
+
+One module for every front end (highway-env and SUMO alike). Per scenario (spec §1):
+
+* ``merge``: the ego on the acceleration lane (lane -1) plays against the vehicles of lane 0
+  nearest to it (up to ``players`` IVs whose closest predicted distance to the ego over the
+  horizon is within ``window``). EV: 0 Merge, 1 Decelerate; IV: 0 Accelerate, 1 Decelerate.
+  Merge is infeasible once the acceleration lane has ended. An ego already on the main road
+  plays Accelerate / Decelerate (the merge is done).
+* ``roundabout``: the ego approaching its entry plays against the circulating vehicles
+  (lane >= 0) that approach its entry point, nearest by time to reach it, within ``window``
+  metres. Everybody: 0 Accelerate, 1 Decelerate.
+* ``highway``: the ego plays against the ``players`` vehicles nearest to it (the paper: 1).
+  EV: 0 Change-lane-left, 1 Change-lane-right, 2 Idle (longitudinal by IDM); IV: 0 Accelerate,
+  1 Decelerate, 2 Idle. Lane changes to lanes that do not exist are removed.
+
+Vehicles are mapped to one frame: ``x`` (m, centre, along the road) and ``y`` (m, lateral,
+``lane * lane_width + d``). In a roundabout ``x = -(conflict_distance + length / 2)`` so the
+ego's entry point is ``x = 0`` and vehicles without a conflict distance are left out; an
+approach-road vehicle (lane -1) is on the ring (``y = 0``) once its front passes ``x = 0``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from .codec import WorldError
+from .schema import WorldState
+
+LABELS = {
+    "merge": "Merge",
+    "accelerate": "Accelerate",
+    "decelerate": "Decelerate",
+    "idle": "Idle",
+    "lane_left": "Change-lane-left",
+    "lane_right": "Change-lane-right",
+}
+"""The spec's action label of each maneuver."""
+
+MAX_BRAKE = 9.0
+"""Physical braking limit, m/s²: the IDM's acceleration is floored here."""
+
+
+@dataclass(frozen=True, slots=True)
+class IdmParams:
+    """Intelligent Driver Model parameters (``v0`` None: the desired speed)."""
+
+    a: float = 1.5
+    b: float = 2.0
+    T: float = 1.5
+    s0: float = 2.0
+    delta: float = 4.0
+    v0: float | None = None
+
+
+def idm_accel(v: float, gap: float | None, dv: float, p: IdmParams) -> float:
+    """IDM acceleration at speed ``v``, bumper gap ``gap`` (None: free road), closing ``dv``."""
+    free = 1.0 - (v / p.v0) ** p.delta
+    if gap is None:
+        return max(p.a * free, -MAX_BRAKE)
+    s_star = p.s0 + max(0.0, v * p.T + v * dv / (2.0 * math.sqrt(p.a * p.b)))
+    return max(p.a * (free - (s_star / max(gap, 0.1)) ** 2), -MAX_BRAKE)
+
+
+DEFAULT_PLAYERS = {"merge": 2, "roundabout": 2, "highway": 1}
+"""Default upper bound on the number of IVs per scenario."""
+
+
+@dataclass(frozen=True, slots=True)
+class Weights:
+    """Weights of the payoff resources (see docs/payoffs.md)."""
+
+    safety: float = 0.5
+    comfort: float = 0.2
+    efficiency: float = 0.3
+    objective: float = 0.3
+    energy: float = 0.1
+
+
+@dataclass(frozen=True, slots=True)
+class Params:
+    """Every option of the world model, with its default (``params`` of a world state)."""
+
+    horizon: float = 3.0
+    steps: int = 6
+    lane_change_time: float = 2.0
+    players: int | None = None
+    window: float = 50.0
+    accel: float = 1.5
+    decel: float = 2.0
+    desired_speed: float | None = None
+    safe_gap: float = 2.0
+    safe_headway: float = 1.0
+    ttc_ref: float = 3.0
+    comfort_accel: float = 3.0
+    energy_power: float = 60.0
+    urgency_distance: float = 100.0
+    urgency_wait: float = 5.0
+    urgency_gain: float = 3.0
+    waited: float | None = None
+    apriori_lane: int | None = None
+    weights: Weights = Weights()
+    idm: IdmParams = IdmParams()
+    mobil_politeness: float = 0.5
+    mobil_threshold: float = 0.2
+    mobil_b_safe: float = 4.0
+    quantum: Mapping[str, Any] | None = None
+
+
+# (lower bound, upper bound, type) of each numeric params key.
+_NUMERIC = {
+    "horizon": (0.1, 10.0, float),
+    "steps": (1, 20, int),
+    "lane_change_time": (0.1, 10.0, float),
+    "players": (0, 4, int),
+    "window": (1.0, 1000.0, float),
+    "accel": (0.0, 10.0, float),
+    "decel": (0.0, 10.0, float),
+    "desired_speed": (0.1, 150.0, float),
+    "safe_gap": (0.0, 100.0, float),
+    "safe_headway": (0.0, 10.0, float),
+    "ttc_ref": (0.1, 60.0, float),
+    "comfort_accel": (0.1, 50.0, float),
+    "energy_power": (0.1, 1e4, float),
+    "urgency_distance": (1.0, 1e4, float),
+    "urgency_wait": (0.1, 1e4, float),
+    "urgency_gain": (0.0, 100.0, float),
+    "waited": (0.0, 1e6, float),
+    "apriori_lane": (-1, 15, int),
+    "mobil_politeness": (0.0, 10.0, float),
+    "mobil_threshold": (0.0, 50.0, float),
+    "mobil_b_safe": (0.1, 50.0, float),
+}
+_IDM_KEYS = {"a": (0.1, 20.0), "b": (0.1, 20.0), "T": (0.0, 10.0), "s0": (0.0, 50.0),
+             "delta": (0.5, 20.0), "v0": (0.1, 150.0)}  # fmt: skip
+_WEIGHT_KEYS = ("safety", "comfort", "efficiency", "objective", "energy")
+_DEFAULT_PARAMS = Params()
+
+
+def _number(value: object, low: float, high: float, kind: type, path: str) -> float | int:
+    """``value`` checked as a number of ``kind`` in ``[low, high]``; WorldError otherwise."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise WorldError("invalid_value", f"expected a number, got {value!r}", path)
+    if kind is int and not isinstance(value, int):
+        raise WorldError("invalid_value", f"expected an integer, got {value!r}", path)
+    if not (math.isfinite(value) and low <= value <= high):
+        raise WorldError("invalid_value", f"{value!r} is outside [{low}, {high}]", path)
+    return kind(value)
+
+
+def _object(value: object, path: str) -> Mapping[str, Any]:
+    """``value`` checked to be a JSON object."""
+    if not isinstance(value, Mapping):
+        raise WorldError("invalid_value", f"expected an object, got {value!r}", path)
+    return value
+
+
+def _mapping(value: object, keys: tuple[str, ...], path: str) -> Mapping[str, Any]:
+    """``value`` checked to be a JSON object whose keys are among ``keys``."""
+    for key in _object(value, path):
+        if key not in keys:
+            raise WorldError(
+                "invalid_value", f"unknown key {key!r}; known: {', '.join(keys)}", f"{path}.{key}"
+            )
+    return value
+
+
+def parse_params(raw: Mapping[str, Any]) -> Params:
+    """The world state's ``params`` as :class:`Params`; WorldError on unknown keys or values."""
+    if not raw:
+        return _DEFAULT_PARAMS
+    known = (*_NUMERIC, "weights", "idm", "quantum")
+    _mapping(raw, known, "$.params")
+    values: dict[str, Any] = {}
+    for key, value in raw.items():
+        path = f"$.params.{key}"
+        if value is None and getattr(_DEFAULT_PARAMS, key) is None:
+            continue  # an explicit null keeps an optional key's default (none)
+        if key in _NUMERIC:
+            values[key] = _number(value, *_NUMERIC[key], path)
+        elif key == "weights":
+            given = _mapping(value, _WEIGHT_KEYS, path)
+            values[key] = Weights(
+                **{k: _number(v, 0.0, 100.0, float, f"{path}.{k}") for k, v in given.items()}
+            )
+        elif key == "idm":
+            given = _mapping(value, tuple(_IDM_KEYS), path)
+            values[key] = IdmParams(
+                **{k: _number(v, *_IDM_KEYS[k], float, f"{path}.{k}") for k, v in given.items()}
+            )
+        else:
+            values[key] = _object(value, path)
+    params = replace(_DEFAULT_PARAMS, **values)
+    w = params.weights
+    if w.comfort + w.efficiency + w.objective + w.energy <= 0.0 or w.safety > 1.0:
+        raise WorldError(
+            "invalid_value",
+            "weights: safety must be <= 1 and the other weights must not all be 0",
+            "$.params.weights",
+        )
+    return params
+
+
+@dataclass(frozen=True, slots=True)
+class Action:
+    """One action of a player: its spec label, the maneuver it maps to, how it moves."""
+
+    label: str
+    maneuver: str
+    accel: float
+    """Longitudinal acceleration held over the horizon, m/s²."""
+    lane_shift: int
+    """Lanes moved to the left (negative: right) over the horizon."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Frame:
+    """The vehicles that matter, players first, as arrays in one common frame."""
+
+    ids: tuple[str, ...]
+    x: np.ndarray
+    y: np.ndarray
+    v: np.ndarray
+    length: np.ndarray
+    width: np.ndarray
+    lane: np.ndarray
+    """Lane index per vehicle (as floats)."""
+    columns: np.ndarray
+    """``x, y, v, length, width, lane`` stacked, shape ``(6, N)`` (the fields are its rows)."""
+    lane_width: float
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ScenarioGame:
+    """A scenario's game before payoffs: players (ego first), their actions, the frame."""
+
+    scenario: str
+    players: tuple[str, ...]
+    actions: tuple[tuple[Action, ...], ...]
+    frame: Frame
+    desired_speed: float
+    urgency: float
+    """How pressing the ego's objective is, in [0, 1] (end of ramp near, long wait)."""
+    apriori_lanes: tuple[int | None, ...]
+    entry_distance: float | None
+    """Roundabout: the ego's distance to its entry point (its objective)."""
+    extended: bool
+    """True if IVs were given an extra 'keep speed' action (COR-MP's assumption), last."""
+
+    @property
+    def labels(self) -> tuple[tuple[str, ...], ...]:
+        return tuple(tuple(a.label for a in player) for player in self.actions)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(player) for player in self.actions)
+
+
+RAMP_END_ID = "<end of acceleration lane>"
+"""Id of the virtual standing obstacle placed at the end of the acceleration lane."""
+
+
+def build_game(state: WorldState, params: Params, keep_speed: bool = False) -> ScenarioGame:
+    """Players, feasible actions and frame of ``state``'s scenario (``keep_speed``: COR-MP)."""
+    vehicles = state.vehicles
+    road = state.road
+    ego_index = next((i for i, v in enumerate(vehicles) if v.id == state.ego_id), None)
+    if ego_index is None:
+        raise WorldError(
+            "unknown_ego", f"ego_id {state.ego_id!r} is not among the vehicles", "$.ego_id"
+        )
+    ego = vehicles[ego_index]
+    desired = params.desired_speed or road.speed_limit
+    width = road.lane_width
+    scenario = state.scenario
+    cap = DEFAULT_PLAYERS[scenario] if params.players is None else params.players
+    raw = np.array(
+        [
+            (v.s, v.d, v.speed, v.length, v.width, v.lane,
+             math.nan if v.conflict_distance is None else v.conflict_distance)
+            for v in vehicles
+        ]
+    )  # fmt: skip
+    s, d, speed, length, _width, lane, cd = raw.T
+    entry = None
+    urgency = 0.0
+    reach = 2.0 * params.window + 20.0
+    if scenario == "roundabout":
+        x = -(cd + 0.5 * length)
+        y = np.where(lane < 0.0, -width, lane * width)
+        known = ~np.isnan(cd)
+        if ego.conflict_distance is None or ego.lane >= 0:
+            # Inside the ring (or no entry): no common frame, nobody to play against.
+            x[ego_index] = 0.0
+            nearby = np.zeros(len(vehicles), bool)
+            candidates = nearby.copy()
+        else:
+            nearby = known & (np.abs(x - x[ego_index]) <= reach)
+            entry = max(ego.conflict_distance, 0.0)
+            candidates = known & (lane >= 0.0) & (cd >= -length) & (cd <= params.window)
+            waited = params.waited
+            if waited is not None:
+                urgency = min(waited / params.urgency_wait, 1.0)
+            else:  # proxy: slow and close to the entry point means waiting
+                close = max(1.0 - entry / (0.3 * params.urgency_distance), 0.0)
+                urgency = close * max(1.0 - ego.speed / desired, 0.0)
+        key = np.maximum(cd, 0.0) / np.maximum(speed, 1.0)
+    else:
+        x = s
+        y = lane * width + d
+        dx = x - x[ego_index]
+        nearby = np.abs(dx) <= reach
+        if scenario == "merge":
+            later = dx + (speed - speed[ego_index]) * params.horizon
+            key = np.where(dx * later <= 0.0, 0.0, np.minimum(np.abs(dx), np.abs(later)))
+            target = 0 if ego.lane < 0 else ego.lane  # after the merge: its own lane
+            candidates = (lane == target) & (key <= params.window)
+            end = road.merge_end_distance
+            if ego.lane < 0 and end is not None:
+                urgency = max(1.0 - end / params.urgency_distance, 0.0)
+        else:
+            key = np.hypot(dx, y - y[ego_index])
+            candidates = (np.abs(lane - ego.lane) <= 1.0) & (key <= params.window)
+    candidates[ego_index] = False
+    nearby[ego_index] = False
+    chosen = candidates.nonzero()[0].tolist()
+    if len(chosen) > 1:
+        chosen.sort(key=lambda i: (key[i], vehicles[i].id))
+        chosen = chosen[:cap]
+    elif cap == 0:
+        chosen = []
+    nearby[chosen] = False
+    order = [ego_index, *chosen, *nearby.nonzero()[0].tolist()]
+    ids = tuple(vehicles[i].id for i in order)
+    raw[:, 0] = x
+    raw[:, 1] = y
+    columns = raw[order, :6].T  # x, y, speed, length, width, lane
+    if scenario == "merge" and ego.lane < 0 and road.merge_end_distance is not None:
+        # The end of the acceleration lane is a standing obstacle on lane -1, as wide that a
+        # vehicle clears it once its centre has left the lane.
+        wall = x[ego_index] + 0.5 * ego.length + road.merge_end_distance
+        wall_width = max(width - ego.width, 0.1)
+        ids = (*ids, RAMP_END_ID)
+        columns = np.concatenate(
+            (columns, [[wall], [-width], [0.0], [0.0], [wall_width], [-1.0]]), axis=1
+        )
+    frame = Frame(ids, *columns, columns, width)
+    idm = resolved_idm(params, desired)
+    ego_actions = _ego_actions(state, params, frame, idm)
+    iv_actions = _iv_actions(scenario, params.accel, params.decel, keep_speed)
+    actions = (ego_actions,) + (iv_actions,) * len(chosen)
+    # A-priori lanes: the merge ego's is lane 0; the others keep theirs; None = no preference.
+    ego_apriori = 0 if scenario == "merge" else params.apriori_lane
+    lanes = (ego_apriori, *(vehicles[i].lane for i in chosen))
+    return ScenarioGame(
+        scenario,
+        ids[: 1 + len(chosen)],
+        actions,
+        frame,
+        desired,
+        urgency,
+        lanes,
+        entry,
+        keep_speed and scenario != "highway",
+    )
+
+
+def _ego_actions(
+    state: WorldState, params: Params, frame: Frame, idm: IdmParams
+) -> tuple[Action, ...]:
+    """The ego's feasible actions, in the spec's order."""
+    road = state.road
+    ego_lane = int(frame.lane[0])
+    up, down = params.accel, -params.decel
+    if state.scenario == "roundabout" or (state.scenario == "merge" and ego_lane >= 0):
+        return (_action("accelerate", up, 0), _action("decelerate", down, 0))
+    if state.scenario == "merge":
+        end = road.merge_end_distance
+        merge = (_action("merge", 0.0, -ego_lane),) if end is None or end > 0.0 else ()
+        return (*merge, _action("decelerate", down, 0))
+    moves = [
+        (name, shift)
+        for name, shift in (("lane_left", 1), ("lane_right", -1))
+        if 0 <= ego_lane + shift < road.lane_count
+    ]
+    moves.append(("idle", 0))
+    accels = lane_accels(frame, [ego_lane + shift for _, shift in moves], idm)
+    return tuple(
+        _action(name, accel, shift) for (name, shift), accel in zip(moves, accels, strict=True)
+    )
+
+
+@lru_cache(maxsize=64)
+def _iv_actions(scenario: str, accel: float, decel: float, keep_speed: bool) -> tuple[Action, ...]:
+    """An IV's actions; ``keep_speed`` appends 'Idle' where the spec's set lacks it."""
+    actions = (_action("accelerate", accel, 0), _action("decelerate", -decel, 0))
+    if scenario == "highway" or keep_speed:
+        actions = (*actions, _action("idle", 0.0, 0))
+    return actions
+
+
+def _action(maneuver: str, accel: float, lane_shift: int) -> Action:
+    return Action(LABELS[maneuver], maneuver, accel, lane_shift)
+
+
+def leader(frame: Frame, index: int, lane: int) -> int | None:
+    """Frame index of the nearest vehicle ahead of vehicle ``index`` on ``lane``."""
+    ahead = ((frame.lane == lane) & (frame.x > frame.x[index])).nonzero()[0]
+    ahead = ahead[ahead != index]
+    return None if len(ahead) == 0 else int(ahead[np.argmin(frame.x[ahead])])
+
+
+def follower(frame: Frame, index: int, lane: int) -> int | None:
+    """Frame index of the nearest vehicle behind vehicle ``index`` on ``lane``."""
+    behind = ((frame.lane == lane) & (frame.x <= frame.x[index])).nonzero()[0]
+    behind = behind[behind != index]
+    return None if len(behind) == 0 else int(behind[np.argmax(frame.x[behind])])
+
+
+def follow_accel(frame: Frame, index: int, ahead: int | None, idm: IdmParams) -> float:
+    """IDM acceleration of frame vehicle ``index`` behind frame vehicle ``ahead`` (or free)."""
+    v = float(frame.v[index])
+    if ahead is None:
+        return idm_accel(v, None, 0.0, idm)
+    gap = float(frame.x[ahead] - frame.x[index] - 0.5 * (frame.length[ahead] + frame.length[index]))
+    return idm_accel(v, gap, v - float(frame.v[ahead]), idm)
+
+
+def resolved_idm(params: Params, desired_speed: float) -> IdmParams:
+    """``params.idm`` with ``v0`` filled in (the desired speed unless given)."""
+    return params.idm if params.idm.v0 is not None else _with_v0(params.idm, desired_speed)
+
+
+@lru_cache(maxsize=256)
+def _with_v0(idm: IdmParams, v0: float) -> IdmParams:
+    return replace(idm, v0=v0)
+
+
+def lane_accels(frame: Frame, lanes: list[int], idm: IdmParams) -> list[float]:
+    """The ego's IDM acceleration behind its leader on each of ``lanes`` (one numpy pass)."""
+    ahead = (frame.lane == np.array(lanes, float)[:, None]) & (frame.x > frame.x[0])
+    ahead[:, 0] = False
+    distance = np.where(ahead, frame.x, np.inf)
+    nearest = distance.argmin(axis=1)
+    found = ahead[np.arange(len(lanes)), nearest].tolist()
+    gaps = frame.x[nearest] - frame.x[0] - 0.5 * (frame.length[nearest] + frame.length[0])
+    closing = frame.v[0] - frame.v[nearest]
+    v = float(frame.v[0])
+    return [
+        idm_accel(v, gap if ok else None, dv, idm)
+        for gap, dv, ok in zip(gaps.tolist(), closing.tolist(), found, strict=True)
+    ]
