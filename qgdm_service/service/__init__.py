@@ -1,0 +1,24 @@
+"""The decision service on Zenoh: the replica (``server``) and its clients (``client``)."""
+
+from .client import (
+    FALLBACK_ACCEL,
+    DecisionError,
+    InProcessClient,
+    QGDMClient,
+    ServiceUnavailable,
+    fallback_decision,
+)
+from .transport import DEFAULT_ENDPOINT, DEFAULT_NAMESPACE, ConfigError, Keys
+
+__all__ = [
+    "DEFAULT_ENDPOINT",
+    "DEFAULT_NAMESPACE",
+    "FALLBACK_ACCEL",
+    "ConfigError",
+    "DecisionError",
+    "InProcessClient",
+    "Keys",
+    "QGDMClient",
+    "ServiceUnavailable",
+    "fallback_decision",
+]
