@@ -1,15 +1,179 @@
-"""`qgdm-bench`: not yet available (see the project's issues)."""
+"""`qgdm-bench`: the highway-env benchmark of the decision methods (run | report | scenarios)."""
 
+from __future__ import annotations
+
+import argparse
 import sys
+from collections.abc import Sequence
+
+PROG = "qgdm-bench"
+_BENCH_MODULES = ("highway_env", "gymnasium", "matplotlib", "pandas")
+_INSTALL_HINT = "pip install 'qgdm-service[bench]' (highway-env, matplotlib)"
 
 
-def main() -> int:
-    print(
-        "qgdm-bench: not yet available in this version;"
-        " use 'qgdm solve' for the engine.",
-        file=sys.stderr,
+def _fail(command: str, message: str) -> int:
+    """One readable error line on stderr; exit code 2."""
+    print(f"{PROG} {command}: error: {' '.join(str(message).split())}", file=sys.stderr)
+    return 2
+
+
+def _names(text: str, known: Sequence[str], what: str) -> tuple[str, ...]:
+    """A comma-separated list checked against ``known`` (``all`` = every one)."""
+    names = tuple(known) if text == "all" else tuple(n.strip() for n in text.split(",") if n)
+    unknown = [n for n in names if n not in known]
+    if unknown or not names:
+        raise ValueError(
+            f"unknown {what} {', '.join(unknown) or text!r}; known: {', '.join(known)}"
+        )
+    return names
+
+
+def _run(args: argparse.Namespace) -> int:
+    from clients.highway.runner import (
+        EpisodeError,
+        RunSettings,
+        check_frequencies,
+        print_progress,
+        run,
     )
-    return 1
+    from clients.highway.scenarios import SCENARIOS
+    from qgdm_service.evaluation.store import ResultsStore
+    from qgdm_service.world.schema import METHODS
+
+    try:
+        settings = RunSettings(
+            scenarios=_names(args.scenario, tuple(SCENARIOS), "scenario"),
+            methods=_names(args.method, METHODS, "method"),
+            episodes=args.episodes,
+            seed=args.seed,
+            workers=args.workers,
+            in_process=args.in_process,
+            connect=tuple(args.connect or ()),
+            timeout=args.timeout,
+            namespace=args.namespace,
+            simulation_frequency=args.sim_hz,
+            policy_frequency=args.policy_hz,
+        )
+        check_frequencies(settings)
+        if args.episodes < 0 or args.workers < 1 or args.timeout <= 0:
+            raise ValueError("--episodes must be >= 0, --workers >= 1, --timeout > 0")
+    except ValueError as exc:
+        return _fail("run", exc)
+    if not settings.in_process:
+        problem = _service_problem(settings)
+        if problem:
+            return _fail("run", problem)
+    store = ResultsStore(args.out)
+    try:
+        run(settings, store, print_progress)
+    except KeyboardInterrupt:
+        print(f"{PROG} run: interrupted; finished episodes are kept in {store.path}",
+              file=sys.stderr)  # fmt: skip
+        return 130
+    except EpisodeError as exc:
+        return _fail("run", f"{exc}; finished episodes are kept in {store.path}")
+    except OSError as exc:
+        return _fail("run", f"cannot write {store.path}: {exc}")
+    print(f"results: {store.path}")
+    return 0
+
+
+def _service_problem(settings) -> str | None:
+    """Why the service cannot be used (no replica reachable), or None."""
+    from qgdm_service.service.client import QGDMClient
+
+    try:
+        with QGDMClient(
+            connect=list(settings.connect),
+            timeout=max(settings.timeout, 1.0),
+            namespace=settings.namespace,
+        ) as c:
+            if c.replicas:
+                return None
+    except Exception as exc:  # a bad endpoint string, no network...
+        return f"cannot open a Zenoh session to {', '.join(settings.connect)}: {exc}"
+    return (
+        f"no qgdm serve replica reachable at {', '.join(settings.connect)};"
+        " start 'qgdm serve' or pass --in-process"
+    )
+
+
+def _report(args: argparse.Namespace) -> int:
+    from clients.highway.report import report
+
+    try:
+        table, _ = report(args.run, plots=not args.no_plots)
+    except (FileNotFoundError, OSError) as exc:
+        return _fail("report", exc)
+    print(table)
+    return 0
+
+
+def _scenarios(_args: argparse.Namespace) -> int:
+    from clients.highway.scenarios import SCENARIOS
+
+    for name, (cls, ivs) in SCENARIOS.items():
+        others = f"{ivs} random IV(s)" if ivs else "IDM + MOBIL traffic"
+        print(f"{name:14s} {cls.SCENARIO:10s} {others:20s} time limit {cls.TIME_LIMIT:.0f} s")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of qgdm-bench."""
+    from qgdm_service.service.transport import DEFAULT_ENDPOINT
+
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="play episodes into a results directory (resumable)")
+    run.add_argument(
+        "--scenario",
+        default="all",
+        help="comma-separated: merge-2p,merge-3p,roundabout-2p,roundabout-3p,highway",
+    )
+    run.add_argument("--method", default="all", help="comma-separated methods, or all")
+    run.add_argument("--episodes", type=int, default=10, help="episodes per scenario x method")
+    run.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED + i")
+    run.add_argument("--workers", type=int, default=1, help="parallel worker processes")
+    run.add_argument("--out", required=True, help="run directory (results/<run>)")
+    where = run.add_mutually_exclusive_group()
+    where.add_argument(
+        "--in-process",
+        action="store_true",
+        help="decide in the worker processes instead of asking qgdm serve",
+    )
+    where.add_argument(
+        "--connect",
+        action="append",
+        metavar="ENDPOINT",
+        help=f"Zenoh endpoint of qgdm serve (default {DEFAULT_ENDPOINT})",
+    )
+    run.add_argument("--timeout", type=float, default=0.5, help="decision deadline, s")
+    run.add_argument("--namespace", default="qgdm", help="key prefix of the service (qgdm)")
+    run.add_argument("--sim-hz", type=int, default=None, help="simulation frequency (10)")
+    run.add_argument("--policy-hz", type=int, default=None, help="decision frequency (2)")
+    run.set_defaults(func=_run)
+    rep = sub.add_parser("report", help="print the summary table of a run and write plots")
+    rep.add_argument("run", help="run directory")
+    rep.add_argument("--no-plots", action="store_true", help="skip the matplotlib plots")
+    rep.set_defaults(func=_report)
+    sc = sub.add_parser("scenarios", help="list the scenarios")
+    sc.set_defaults(func=_scenarios)
+    return parser  # fmt: skip
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``qgdm-bench`` console script."""
+    args = build_parser().parse_args(argv)
+    if args.command == "run" and not args.in_process and not args.connect:
+        from qgdm_service.service.transport import DEFAULT_ENDPOINT
+
+        args.connect = [DEFAULT_ENDPOINT]
+    try:
+        return args.func(args)
+    except ModuleNotFoundError as exc:
+        if exc.name not in _BENCH_MODULES:
+            raise
+        return _fail(args.command, f"{exc.name} is not installed: {_INSTALL_HINT}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,106 @@
+"""The two vehicle behaviours the benchmark adds to highway-env: a commanded ego and a random IV.
+
+Constants here are the documented behaviour of every scenario (docs/results.md repeats them).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from highway_env.vehicle.behavior import IDMVehicle
+from highway_env.vehicle.kinematics import Vehicle
+
+IV_ACCELERATE = 2.0
+"""m/s²: what an IV does while its drawn action is ``accelerate``."""
+IV_DECELERATE = -2.0
+"""m/s²: what an IV does while its drawn action is ``decelerate``."""
+IV_MIN_SPEED = 2.0
+"""m/s: an IV never drives slower (its top speed is the scenario's speed limit)."""
+
+EGO_ACCEL_RANGE = (-6.0, 3.0)
+"""m/s²: the ego's commanded acceleration is clipped to this range (comfort / braking limit)."""
+SPEED_GAIN = 1.0 / 0.6
+"""1/s: proportional gain of the ego's speed tracking (highway-env's ControlledVehicle.KP_A)."""
+
+
+class EgoVehicle(IDMVehicle):
+    """The ego: lane from ``target_lane_index``, speed either commanded or from IDM.
+
+    ``longitudinal == "command"``: track ``command_speed`` with a P controller limited to
+    ``±accel_authority`` and EGO_ACCEL_RANGE (and never below standstill). ``"idm"``:
+    highway-env's IDM towards ``target_speed``. The ego never changes lane on its own (MOBIL off).
+    """
+
+    def __init__(self, road, position, heading: float = 0, speed: float = 0, **kwargs) -> None:
+        super().__init__(road, position, heading, speed, enable_lane_change=False, **kwargs)
+        self.longitudinal = "command"
+        self.command_speed = speed
+        self.accel_authority = EGO_ACCEL_RANGE[1]
+        self.qgdm_id = "ego"
+
+    def act(self, action: dict | str | None = None) -> None:
+        """Steer to the target lane; accelerate per the longitudinal mode."""
+        if self.crashed:
+            return
+        self.follow_road()
+        steering = float(
+            np.clip(
+                self.steering_control(self.target_lane_index),
+                -self.MAX_STEERING_ANGLE,
+                self.MAX_STEERING_ANGLE,
+            )
+        )
+        if self.longitudinal == "idm":
+            front, rear = self.road.neighbour_vehicles(self, self.lane_index)
+            accel = self.acceleration(self, front, rear)
+            if self.lane_index != self.target_lane_index:
+                front, rear = self.road.neighbour_vehicles(self, self.target_lane_index)
+                accel = min(accel, self.acceleration(self, front, rear))
+        else:
+            accel = SPEED_GAIN * (self.command_speed - self.speed)
+            accel = max(min(accel, self.accel_authority), -self.accel_authority)
+        accel = float(np.clip(accel, *EGO_ACCEL_RANGE))
+        Vehicle.act(self, {"steering": steering, "acceleration": accel})
+
+    def step(self, dt: float) -> None:
+        """Integrate; a braking ego stops at 0 m/s instead of reversing."""
+        if self.speed + self.action["acceleration"] * dt < 0.0:
+            self.action["acceleration"] = -self.speed / dt
+        super().step(dt)
+
+
+class RandomIV(IDMVehicle):
+    """An "irrational" interacting vehicle: it accelerates or decelerates as drawn, lane kept.
+
+    Its speed stays in ``speed_range`` (it holds its speed at a bound).
+    ``command`` (+1 accelerate, -1 decelerate) is set by the scenario at every decision step
+    from the episode's IV random generator. Towards the ego the IV is blind; it still follows
+    another IV ahead of it with IDM so that IVs do not rear-end each other.
+    """
+
+    def __init__(self, road, position, heading: float = 0, speed: float = 0, **kwargs) -> None:
+        super().__init__(road, position, heading, speed, enable_lane_change=False, **kwargs)
+        self.command = 1
+        self.qgdm_id = "iv"
+        self.speed_range = (IV_MIN_SPEED, 20.0)
+
+    def act(self, action: dict | str | None = None) -> None:
+        """Apply the drawn acceleration, held at the speed band's edges."""
+        if self.crashed:
+            return
+        self.follow_road()
+        steering = float(
+            np.clip(
+                self.steering_control(self.target_lane_index),
+                -self.MAX_STEERING_ANGLE,
+                self.MAX_STEERING_ANGLE,
+            )
+        )
+        low, high = self.speed_range
+        accel = IV_ACCELERATE if self.command > 0 else IV_DECELERATE
+        if (accel > 0 and self.speed >= high) or (accel < 0 and self.speed <= low):
+            accel = 0.0
+        front, _ = self.road.neighbour_vehicles(self, self.lane_index)
+        if isinstance(front, RandomIV):
+            self.target_speed = high
+            accel = min(accel, self.acceleration(self, front))
+        Vehicle.act(self, {"steering": steering, "acceleration": float(accel)})

@@ -1,0 +1,1 @@
+"""What every benchmark front end shares: episode records, metrics, the results store."""

@@ -1,0 +1,58 @@
+"""Metrics and Wilson intervals against hand-computed values."""
+
+import math
+
+import pytest
+
+from qgdm_service.evaluation.metrics import EpisodeRecord, summarise, wilson_interval
+
+
+def test_wilson_interval_matches_the_formula_by_hand():
+    # p = 0.3, n = 10, z = 1.96: centre = (0.3 + 0.19208) / 1.38416, half = 1.96 * 0.17494 / 1.38416
+    low, high = wilson_interval(3, 10, z=1.96)
+    assert low == pytest.approx(0.107789, abs=1e-5)
+    assert high == pytest.approx(0.603222, abs=1e-5)
+
+
+def test_wilson_interval_edges():
+    assert wilson_interval(0, 10, z=1.96)[0] == 0.0
+    assert wilson_interval(0, 10, z=1.96)[1] == pytest.approx(3.8416 / 13.8416, abs=1e-6)
+    low, high = wilson_interval(10, 10, z=1.96)
+    assert high == pytest.approx(1.0)
+    assert low == pytest.approx(10 / 13.8416, abs=1e-6)
+    assert wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def _record(episode, outcome, method="qgdm-g", **kw):
+    base = dict(
+        scenario="highway", method=method, episode=episode, seed=episode, outcome=outcome,
+        duration=10.0, decisions=4, mean_speed=20.0, mean_accel=0.0, mean_headway=30.0,
+        steps={"dominant": 4}, maneuvers={"idle": 4},
+    )  # fmt: skip
+    base.update(kw)
+    return EpisodeRecord(**base)
+
+
+def test_summary_rates_means_and_shares():
+    rows = [
+        _record(0, "success", maneuvers={"lane_left": 1, "idle": 3},
+                steps={"dominant": 2, "expected_utility": 2}),
+        _record(1, "collision", duration=4.0, mean_speed=10.0, mean_headway=None),
+        _record(2, "stuck", mean_accel=-1.0, maneuvers={"lane_right": 2, "idle": 2}),
+        _record(3, "success", mean_headway=10.0),
+        _record(0, "success", method="idm"),
+    ]  # fmt: skip
+    by_method = {s.method: s for s in summarise(rows)}
+    s = by_method["qgdm-g"]
+    assert (s.episodes, s.n_col, s.stuck, s.timeout) == (4, 1, 1, 0)
+    assert s.cr == 0.25 and s.sr == 0.5
+    assert s.cr_ci == wilson_interval(1, 4)
+    assert s.headway == pytest.approx((30 + 30 + 10) / 3)
+    assert s.speed == pytest.approx(17.5)
+    assert s.accel == pytest.approx(-0.25)
+    assert s.duration == pytest.approx(8.5)
+    assert s.decisions == 16
+    assert (s.cll, s.clr) == (1 / 16, 2 / 16)
+    assert s.kl == pytest.approx(13 / 16)
+    assert s.eu_decisions == 2 / 16 and s.eu_episodes == 0.25
+    assert by_method["idm"].episodes == 1 and math.isclose(by_method["idm"].sr, 1.0)
