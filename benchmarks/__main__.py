@@ -12,7 +12,7 @@ import pkgutil
 import sys
 from pathlib import Path
 
-ORDER = ("engine", "decide", "service")
+ORDER = ("engine", "decide", "service", "cosim")
 """Benchmarks listed here run first, in this order; any others follow alphabetically."""
 
 

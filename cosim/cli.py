@@ -21,6 +21,7 @@ from pathlib import Path
 
 from qgdm_service.evaluation.metrics import summarise
 from qgdm_service.evaluation.store import ResultsStore
+from qgdm_service.service.transport import DEFAULT_NAMESPACE
 from qgdm_service.world.schema import METHODS
 
 from .runner import RunConfig, Runner, RunResult, config_dict, print_progress
@@ -80,6 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "(repeatable)")  # fmt: skip
     run.add_argument("--timeout", type=_positive(float), default=0.5,
                      help="deadline of one batch of decisions over Zenoh, s")  # fmt: skip
+    run.add_argument("--namespace", default=DEFAULT_NAMESPACE, help="the service's key prefix")
     run.add_argument("--workers", type=_positive(int), default=1, help="parallel processes")
     run.add_argument("--warmup", type=float, default=60.0, help="s of traffic before egos")
     run.add_argument("--step-length", type=_positive(float), default=0.1)
@@ -113,12 +115,19 @@ def _config(args: argparse.Namespace) -> RunConfig:
 
 
 def run_one(
-    config: RunConfig, connect: Sequence[str] | None, timeout: float, quiet: bool
+    config: RunConfig,
+    connect: Sequence[str] | None,
+    timeout: float = 0.5,
+    namespace: str = DEFAULT_NAMESPACE,
+    quiet: bool = True,
 ) -> RunResult:
     """One run with its own client (also the worker entry point: picklable arguments)."""
     from qgdm_service.service.client import InProcessClient, QGDMClient
 
-    client = QGDMClient(connect=list(connect), timeout=timeout) if connect else InProcessClient()
+    if connect:
+        client = QGDMClient(connect=list(connect), timeout=timeout, namespace=namespace)
+    else:
+        client = InProcessClient()
     with client:
         progress = None if quiet else print_progress
         return Runner(config, client, progress).run()
@@ -155,14 +164,24 @@ def command_run(args: argparse.Namespace) -> int:
             context = multiprocessing.get_context("spawn")
             with context.Pool(min(args.workers, len(configs))) as pool:
                 jobs = [
-                    (i, pool.apply_async(run_one, (c, args.connect, args.timeout, args.quiet)))
+                    (
+                        i,
+                        pool.apply_async(
+                            run_one, (c, args.connect, args.timeout, args.namespace, args.quiet)
+                        ),
+                    )
                     for i, c in configs
                 ]
                 for i, job in jobs:
                     _store(store, job.get(), i, base.egos)
         else:
             for i, config in configs:
-                _store(store, run_one(config, args.connect, args.timeout, args.quiet), i, base.egos)
+                _store(
+                    store,
+                    run_one(config, args.connect, args.timeout, args.namespace, args.quiet),
+                    i,
+                    base.egos,
+                )
     except (SessionError, OSError) as exc:
         print(f"qgdm-cosim run: error: {exc}", file=sys.stderr)
         return 2
@@ -171,7 +190,7 @@ def command_run(args: argparse.Namespace) -> int:
         return 1
     for summary in summarise(store.records()):
         print(
-            f"{summary.scenario} {summary.method}: {summary.episodes} trips, "
+            f"{args.network} {summary.method}: {summary.episodes} trips, "
             f"CR {summary.cr:.3f} [{summary.cr_ci[0]:.3f}, {summary.cr_ci[1]:.3f}], "
             f"SR {summary.sr:.3f} [{summary.sr_ci[0]:.3f}, {summary.sr_ci[1]:.3f}], "
             f"stuck {summary.stuck}, timeout {summary.timeout}, "

@@ -1,0 +1,181 @@
+"""Co-simulation runs on real libsumo: outcomes, collisions, determinism, the CLI, the service."""
+
+import json
+import select
+import socket
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+
+from cosim.cli import main
+from cosim.runner import RunConfig, Runner
+from qgdm_service.evaluation.metrics import OUTCOMES
+from qgdm_service.evaluation.store import ResultsStore
+from qgdm_service.service.client import InProcessClient
+from qgdm_service.world.schema import DecisionMsg, WorldState
+
+ROOT = Path(__file__).resolve().parents[2]
+WALL_FIELDS = ("decision_ms", "wall_s")
+
+
+def _short(network: str, **overrides) -> RunConfig:
+    settings = {"network": network, "demand": "high", "egos": 4, "duration": 60.0,
+                "warmup": 20.0, "seed": 11, "trip_timeout": 120.0} | overrides  # fmt: skip
+    return RunConfig(**settings)
+
+
+def _comparable(trips) -> list[dict]:
+    rows = []
+    for trip in trips:
+        row = {f: getattr(trip, f) for f in trip.__struct_fields__ if f not in WALL_FIELDS}
+        rows.append(row)
+    return rows
+
+
+class Scripted:
+    """Decisions dictated by the test (to force unsafe maneuvers); SUMO stays real."""
+
+    def __init__(self, policy):
+        self.policy = policy
+
+    def decide_many(self, states: list[WorldState]) -> list[DecisionMsg]:
+        return [self.policy(state) for state in states]
+
+
+def _decision(state: WorldState, maneuver: str, accel: float, lane: int) -> DecisionMsg:
+    ego = next(v for v in state.vehicles if v.id == state.ego_id)
+    return DecisionMsg(state.request_id, state.ego_id, maneuver, accel, max(ego.speed + accel, 0.0),
+                       lane, state.method, "scripted", [state.ego_id], 0.0)  # fmt: skip
+
+
+@pytest.mark.parametrize("network", ["merge", "roundabout", "roundabout2"])
+def test_a_short_run_ends_every_trip_with_metrics(network):
+    result = Runner(_short(network), InProcessClient()).run()
+    assert len(result.trips) == 4
+    for trip in result.trips:
+        assert trip.outcome in OUTCOMES
+        assert trip.decisions >= 1 and sum(trip.steps.values()) == trip.decisions
+        assert trip.duration > 0 and trip.mean_speed > 0
+        assert trip.scenario == network.rstrip("2") and trip.network == network
+    assert any(t.outcome == "success" for t in result.trips)
+    net = result.network
+    assert net["throughput_veh_h"] > 300 and net["vehicles_arrived"] > 10
+    assert net["mean_time_loss_s"] >= 0 and net["decisions"] == sum(
+        t.decisions for t in result.trips
+    )
+
+
+def test_the_same_seed_gives_identical_rows():
+    first = Runner(_short("merge", egos=3), InProcessClient()).run()
+    second = Runner(_short("merge", egos=3), InProcessClient()).run()
+    other = Runner(_short("merge", egos=3, seed=12), InProcessClient()).run()
+    assert _comparable(first.trips) == _comparable(second.trips)
+    assert _comparable(first.trips) != _comparable(other.trips)
+    assert first.network["throughput_veh_h"] == second.network["throughput_veh_h"]
+
+
+def test_cutting_into_an_occupied_lane_is_a_collision():
+    def cut_in(state):
+        ego = next(v for v in state.vehicles if v.id == state.ego_id)
+        beside = any(v.lane == 0 and abs(v.s - ego.s) < 0.5 * (v.length + ego.length)
+                     for v in state.vehicles)  # fmt: skip
+        return _decision(state, "merge" if beside else "idle", 0.0, 0 if beside else ego.lane)
+
+    result = Runner(_short("merge", egos=6), Scripted(cut_in)).run()
+    crashes = [
+        t for t in result.trips if t.outcome == "collision" and t.collision_with != "lane_end"
+    ]
+    assert crashes, [(t.outcome, t.collision_kind) for t in result.trips]
+    assert all(t.collision_with.startswith(("main", "onramp")) for t in crashes)
+
+
+def test_driving_into_the_end_of_the_acceleration_lane_is_a_collision():
+    never_merge = Scripted(lambda state: _decision(state, "idle", 1.0, -1))
+    result = Runner(_short("merge", egos=2), never_merge).run()
+    assert [t.collision_kind for t in result.trips] == ["lane_end", "lane_end"]
+
+
+def test_an_ego_that_stops_and_never_merges_is_stuck():
+    stop = Scripted(lambda state: _decision(state, "decelerate", -4.0, -1))
+    result = Runner(_short("merge", egos=2, stuck_time=5.0), stop).run()
+    assert [t.outcome for t in result.trips] == ["stuck", "stuck"]
+    assert all(t.waiting_time == pytest.approx(5.0, abs=0.11) for t in result.trips)
+
+
+def test_the_command_line_stores_rows_and_resumes(tmp_path, capsys):
+    args = ["run", "--network", "roundabout", "--egos", "3", "--duration", "50", "--warmup",
+            "20", "--seed", "4", "--runs", "2", "--out", str(tmp_path), "--quiet"]  # fmt: skip
+    assert main(args) == 0
+    records = ResultsStore(tmp_path).records()
+    assert sorted(r.episode for r in records) == list(range(6))
+    assert {r.seed for r in records} == {4, 5}
+    networks = [json.loads(line) for line in (tmp_path / "network.jsonl").read_text().splitlines()]
+    assert [n["run"] for n in networks] == [0, 1]
+    assert "roundabout qgdm-g: 6 trips" in capsys.readouterr().out
+    assert main(args) == 0  # everything stored: nothing re-run
+    assert len((tmp_path / "episodes.jsonl").read_text().splitlines()) == 6
+    assert "2 run(s) already stored" in capsys.readouterr().err
+
+
+@pytest.fixture
+def served(tmp_path):
+    """(endpoint, namespace) of one ``qgdm serve`` replica on loopback, killed afterwards."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    endpoint, namespace = f"tcp/127.0.0.1:{port}", f"cosim-{uuid.uuid4().hex[:8]}"
+    command = [sys.executable, "-m", "qgdm_service.cli", "serve", "--listen", endpoint,
+               "--namespace", namespace]  # fmt: skip
+    with (tmp_path / "serve.stderr").open("w") as stderr:
+        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=stderr, cwd=ROOT,
+                                   text=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 20.0
+        ready = False
+        while time.monotonic() < deadline and process.poll() is None and not ready:
+            if select.select([process.stdout], [], [], 0.1)[0]:
+                ready = process.stdout.readline().startswith("qgdm serve: ready")
+        assert ready, (tmp_path / "serve.stderr").read_text()
+        yield endpoint, namespace
+    finally:
+        process.kill()
+        process.wait(timeout=10)
+        process.stdout.close()
+
+
+def test_a_run_through_qgdm_serve_matches_the_in_process_run(tmp_path, served):
+    endpoint, namespace = served
+    common = ["run", "--network", "merge", "--egos", "3", "--duration", "50", "--warmup", "20",
+              "--seed", "8", "--quiet"]  # fmt: skip
+    remote = [*common, "--connect", endpoint, "--namespace", namespace, "--timeout", "2"]
+    assert main([*remote, "--out", str(tmp_path / "remote")]) == 0
+    assert main([*common, "--in-process", "--out", str(tmp_path / "local")]) == 0
+    remote_rows = ResultsStore(tmp_path / "remote").records()
+    assert len(remote_rows) == 3 and all(r.fallbacks == 0 for r in remote_rows)
+    assert _comparable(remote_rows) == _comparable(ResultsStore(tmp_path / "local").records())
+
+
+def test_forcing_egos_into_the_roundabout_at_full_throttle_crashes_them():
+    full_throttle = Scripted(lambda state: _decision(state, "accelerate", 3.0, -1))
+    result = Runner(_short("roundabout", egos=6), full_throttle).run()
+    crashes = [t for t in result.trips if t.outcome == "collision"]
+    assert crashes, [t.outcome for t in result.trips]
+    assert any(t.collision_phase == "controlled" for t in crashes)
+    assert all(
+        t.collision_phase in ("controlled", "released") and t.collision_role for t in crashes
+    )
+    assert {t.collision_kind for t in crashes} <= {"collision", "junction", "side", "frontal"}
+
+
+def test_worker_processes_give_the_rows_of_a_sequential_run(tmp_path):
+    common = ["run", "--network", "merge", "--egos", "2", "--duration", "40", "--warmup", "20",
+              "--seed", "6", "--runs", "2", "--quiet"]  # fmt: skip
+    assert main([*common, "--workers", "2", "--out", str(tmp_path / "parallel")]) == 0
+    assert main([*common, "--out", str(tmp_path / "sequential")]) == 0
+    parallel = ResultsStore(tmp_path / "parallel").records()
+    assert len(parallel) == 4
+    assert _comparable(parallel) == _comparable(ResultsStore(tmp_path / "sequential").records())
