@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Sequence
 
@@ -29,15 +30,8 @@ def _names(text: str, known: Sequence[str], what: str) -> tuple[str, ...]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from clients.highway.runner import (
-        EpisodeError,
-        RunSettings,
-        check_frequencies,
-        print_progress,
-        run,
-    )
+    from clients.highway.runner import RunSettings, check_frequencies
     from clients.highway.scenarios import SCENARIOS
-    from qgdm_service.evaluation.store import ResultsStore
     from qgdm_service.world.schema import METHODS
 
     try:
@@ -59,11 +53,31 @@ def _run(args: argparse.Namespace) -> int:
             raise ValueError("--episodes must be >= 0, --workers >= 1, --timeout > 0")
     except ValueError as exc:
         return _fail("run", exc)
+    if args.serve:
+        from qgdm_service.service.embedded import EmbeddedService, EmbeddedServiceError
+
+        try:
+            with EmbeddedService() as service:
+                print(f"{PROG} run: started qgdm serve on {service.endpoint}", file=sys.stderr)
+                settings = dataclasses.replace(
+                    settings, connect=(service.endpoint,), namespace=service.namespace
+                )
+                return _play(settings, args.out)
+        except EmbeddedServiceError as exc:
+            return _fail("run", exc)
     if not settings.in_process:
         problem = _service_problem(settings)
         if problem:
             return _fail("run", problem)
-    store = ResultsStore(args.out)
+    return _play(settings, args.out)
+
+
+def _play(settings, out: str) -> int:
+    """Run the episodes of ``settings`` into the store at ``out``."""
+    from clients.highway.runner import EpisodeError, print_progress, run
+    from qgdm_service.evaluation.store import ResultsStore
+
+    store = ResultsStore(out)
     try:
         run(settings, store, print_progress)
     except KeyboardInterrupt:
@@ -99,7 +113,7 @@ def _service_problem(settings) -> str | None:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from clients.highway.report import report
+    from qgdm_service.evaluation.report import report
 
     try:
         table, _ = report(args.run, plots=not args.no_plots)
@@ -142,6 +156,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="decide in the worker processes instead of asking qgdm serve",
     )
     where.add_argument(
+        "--serve",
+        action="store_true",
+        help="start a qgdm serve replica on a free loopback port for this run, then stop it",
+    )
+    where.add_argument(
         "--connect",
         action="append",
         metavar="ENDPOINT",
@@ -164,7 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``qgdm-bench`` console script."""
     args = build_parser().parse_args(argv)
-    if args.command == "run" and not args.in_process and not args.connect:
+    if args.command == "run" and not (args.in_process or args.serve or args.connect):
         from qgdm_service.service.transport import DEFAULT_ENDPOINT
 
         args.connect = [DEFAULT_ENDPOINT]

@@ -3,10 +3,12 @@
 ``qgdm-cosim run --network merge --demand high --method qgdm-g --egos 10 --duration 600
 --seed 1 --out results/merge-high`` runs one simulation (``--runs R``: R of them, seeds
 ``seed .. seed+R-1``, over ``--workers`` processes: libsumo holds one simulation per process).
-Decisions come from an in-process client (default) or a running ``qgdm serve``
-(``--connect tcp/127.0.0.1:7447``). Results: ``<out>/episodes.jsonl`` (one row per ego trip),
+Decisions come from an in-process client (default), a running ``qgdm serve``
+(``--connect tcp/127.0.0.1:7447``), or a replica started for the run (``--serve``).
+Results: ``<out>/episodes.jsonl`` (one row per ego trip),
 ``<out>/network.jsonl`` (one summary per run), ``<out>/run.json`` (settings); a re-run skips
-runs whose trips are all stored.
+runs whose trips are all stored. ``qgdm-cosim report <out>`` prints the same table as
+``qgdm-bench report`` (one row per network x method) and the network-level summary.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from qgdm_service.evaluation.metrics import summarise
+from qgdm_service.evaluation.report import report
 from qgdm_service.evaluation.store import ResultsStore
 from qgdm_service.service.transport import DEFAULT_NAMESPACE
 from qgdm_service.world.schema import METHODS
@@ -76,6 +78,11 @@ def build_parser() -> argparse.ArgumentParser:
     source.add_argument(
         "--in-process", action="store_true", help="decide in this process (default)"
     )
+    source.add_argument(
+        "--serve",
+        action="store_true",
+        help="start a qgdm serve replica on a free loopback port for the run",
+    )
     source.add_argument("--connect", action="append", metavar="ENDPOINT",
                         help="Zenoh endpoint of a qgdm serve replica or router "
                         "(repeatable)")  # fmt: skip
@@ -93,6 +100,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--trip-timeout", type=_positive(float), default=300.0)
     run.add_argument("--params", type=_params, default={}, help="world-state params (JSON)")
     run.add_argument("--quiet", action="store_true", help="no progress lines")
+    run.set_defaults(func=command_run)
+    rep = commands.add_parser("report", help="print the trip table and network summary of a run")
+    rep.add_argument("out", type=Path, help="results folder of qgdm-cosim run")
+    rep.add_argument("--no-plots", action="store_true", help="skip the matplotlib plots")
+    rep.set_defaults(func=command_report)
     return parser
 
 
@@ -148,7 +160,22 @@ def _store(store: ResultsStore, result: RunResult, run_index: int, egos: int) ->
 
 
 def command_run(args: argparse.Namespace) -> int:
-    """``qgdm-cosim run``: the runs not stored yet, then a summary of everything stored."""
+    """``qgdm-cosim run``: the runs not stored yet, then the report of everything stored."""
+    if not args.serve:
+        return _play(args)
+    from qgdm_service.service.embedded import EmbeddedService, EmbeddedServiceError
+
+    try:
+        with EmbeddedService() as service:
+            print(f"qgdm-cosim run: started qgdm serve on {service.endpoint}", file=sys.stderr)
+            args.connect, args.namespace = [service.endpoint], service.namespace
+            return _play(args)
+    except EmbeddedServiceError as exc:
+        print(f"qgdm-cosim run: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _play(args: argparse.Namespace) -> int:
     base = _config(args)
     store = ResultsStore(args.out)
     done = store.done()
@@ -188,23 +215,42 @@ def command_run(args: argparse.Namespace) -> int:
     except Exception as exc:  # a rejected state or a service error: readable, not a traceback
         print(f"qgdm-cosim run: error: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
-    for summary in summarise(store.records()):
-        print(
-            f"{args.network} {summary.method}: {summary.episodes} trips, "
-            f"CR {summary.cr:.3f} [{summary.cr_ci[0]:.3f}, {summary.cr_ci[1]:.3f}], "
-            f"SR {summary.sr:.3f} [{summary.sr_ci[0]:.3f}, {summary.sr_ci[1]:.3f}], "
-            f"stuck {summary.stuck}, timeout {summary.timeout}, "
-            f"mean speed {summary.speed:.2f} m/s, {summary.decisions} decisions "
-            f"({summary.decision_ms:.2f} ms each)"
-        )
+    print(_report_text(args.out, plots=False))
     print(f"results in {args.out}")
     return 0
+
+
+def command_report(args: argparse.Namespace) -> int:
+    """``qgdm-cosim report``: the shared trip table plus the network-level summary."""
+    try:
+        print(_report_text(args.out, plots=not args.no_plots))
+    except (FileNotFoundError, OSError) as exc:
+        print(f"qgdm-cosim report: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _report_text(out: Path, plots: bool) -> str:
+    table, _ = report(out, plots=plots)
+    header = ("network", "method", "demand", "seed", "egos", "veh/h", "time loss s", "x real")
+    widths = (11, 9, 6, 5, 5, 6, 11, 7)
+    lines = [table, "", "  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True))]
+    path = out / NETWORK_FILE
+    runs = [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+    for r in runs:
+        cells = (
+            r["network"], r["method"], r["demand"], str(r["seed"]), str(r["egos"]),
+            f"{r['throughput_veh_h']:.0f}", f"{r['mean_time_loss_s'] or 0.0:.1f}",
+            f"{r['real_time_factor']:.0f}",
+        )  # fmt: skip
+        lines.append("  ".join(c.rjust(w) for c, w in zip(cells, widths, strict=True)))
+    return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``qgdm-cosim`` console script."""
     args = build_parser().parse_args(argv)
-    return command_run(args)
+    return args.func(args)
 
 
 if __name__ == "__main__":

@@ -1,12 +1,7 @@
 """Co-simulation runs on real libsumo: outcomes, collisions, determinism, the CLI, the service."""
 
 import json
-import select
-import socket
-import subprocess
-import sys
-import time
-import uuid
+import re
 from pathlib import Path
 
 import pytest
@@ -115,36 +110,10 @@ def test_the_command_line_stores_rows_and_resumes(tmp_path, capsys):
     assert {r.seed for r in records} == {4, 5}
     networks = [json.loads(line) for line in (tmp_path / "network.jsonl").read_text().splitlines()]
     assert [n["run"] for n in networks] == [0, 1]
-    assert "roundabout qgdm-g: 6 trips" in capsys.readouterr().out
+    assert re.search(r"roundabout\s+qgdm-g\s+6\s", capsys.readouterr().out)
     assert main(args) == 0  # everything stored: nothing re-run
     assert len((tmp_path / "episodes.jsonl").read_text().splitlines()) == 6
     assert "2 run(s) already stored" in capsys.readouterr().err
-
-
-@pytest.fixture
-def served(tmp_path):
-    """(endpoint, namespace) of one ``qgdm serve`` replica on loopback, killed afterwards."""
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    endpoint, namespace = f"tcp/127.0.0.1:{port}", f"cosim-{uuid.uuid4().hex[:8]}"
-    command = [sys.executable, "-m", "qgdm_service.cli", "serve", "--listen", endpoint,
-               "--namespace", namespace]  # fmt: skip
-    with (tmp_path / "serve.stderr").open("w") as stderr:
-        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=stderr, cwd=ROOT,
-                                   text=True)  # fmt: skip
-    try:
-        deadline = time.monotonic() + 20.0
-        ready = False
-        while time.monotonic() < deadline and process.poll() is None and not ready:
-            if select.select([process.stdout], [], [], 0.1)[0]:
-                ready = process.stdout.readline().startswith("qgdm serve: ready")
-        assert ready, (tmp_path / "serve.stderr").read_text()
-        yield endpoint, namespace
-    finally:
-        process.kill()
-        process.wait(timeout=10)
-        process.stdout.close()
 
 
 def test_a_run_through_qgdm_serve_matches_the_in_process_run(tmp_path, served):
@@ -179,3 +148,14 @@ def test_worker_processes_give_the_rows_of_a_sequential_run(tmp_path):
     parallel = ResultsStore(tmp_path / "parallel").records()
     assert len(parallel) == 4
     assert _comparable(parallel) == _comparable(ResultsStore(tmp_path / "sequential").records())
+
+
+def test_serve_decides_through_a_replica_started_for_the_run(tmp_path, capsys):
+    args = ["run", "--network", "merge", "--egos", "2", "--duration", "40", "--warmup", "20",
+            "--seed", "3", "--serve", "--quiet", "--out", str(tmp_path)]  # fmt: skip
+    assert main(args) == 0
+    rows = ResultsStore(tmp_path).records()
+    assert len(rows) == 2 and all(r.fallbacks == 0 for r in rows)
+    assert "started qgdm serve on tcp/127.0.0.1:" in capsys.readouterr().err
+    assert main(["report", str(tmp_path), "--no-plots"]) == 0
+    assert re.search(r"merge\s+qgdm-g\s+2\s", capsys.readouterr().out)

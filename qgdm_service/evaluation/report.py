@@ -1,4 +1,4 @@
-"""`qgdm-bench report`: the summary table of a run (and its plots, matplotlib Agg)."""
+"""The summary table of a run (one row per scenario x method) and its plots (matplotlib Agg)."""
 
 from __future__ import annotations
 
