@@ -22,6 +22,13 @@ SPEED_GAIN = 1.0 / 0.6
 """1/s: proportional gain of the ego's speed tracking (highway-env's ControlledVehicle.KP_A)."""
 
 
+def _steer(vehicle: IDMVehicle) -> float:
+    """Follow the road and steer towards the target lane (highway-env's lateral controller)."""
+    vehicle.follow_road()
+    limit = vehicle.MAX_STEERING_ANGLE
+    return float(np.clip(vehicle.steering_control(vehicle.target_lane_index), -limit, limit))
+
+
 class EgoVehicle(IDMVehicle):
     """The ego: lane from ``target_lane_index``, speed either commanded or from IDM.
 
@@ -41,14 +48,7 @@ class EgoVehicle(IDMVehicle):
         """Steer to the target lane; accelerate per the longitudinal mode."""
         if self.crashed:
             return
-        self.follow_road()
-        steering = float(
-            np.clip(
-                self.steering_control(self.target_lane_index),
-                -self.MAX_STEERING_ANGLE,
-                self.MAX_STEERING_ANGLE,
-            )
-        )
+        steering = _steer(self)
         if self.longitudinal == "idm":
             front, rear = self.road.neighbour_vehicles(self, self.lane_index)
             accel = self.acceleration(self, front, rear)
@@ -87,14 +87,7 @@ class RandomIV(IDMVehicle):
         """Apply the drawn acceleration, held at the speed band's edges."""
         if self.crashed:
             return
-        self.follow_road()
-        steering = float(
-            np.clip(
-                self.steering_control(self.target_lane_index),
-                -self.MAX_STEERING_ANGLE,
-                self.MAX_STEERING_ANGLE,
-            )
-        )
+        steering = _steer(self)
         low, high = self.speed_range
         accel = IV_ACCELERATE if self.command > 0 else IV_DECELERATE
         if (accel > 0 and self.speed >= high) or (accel < 0 and self.speed <= low):
