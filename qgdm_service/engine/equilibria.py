@@ -171,13 +171,44 @@ def mixed_nash(payoffs: np.ndarray) -> list[MixedEquilibrium]:
     shape = payoffs.shape[1:]
     if n == 1:
         return [_pure_as_mixed(p, shape) for p in pure_nash(payoffs)]
-    if shape == (2, 2):
-        return _binary_equilibria(payoffs, _two_player_binary_candidates)
+    if shape in _BINARY_CANDIDATES:
+        return [
+            MixedEquilibrium(tuple(np.array([p, 1.0 - p]) for p in eq))
+            for eq in _binary_profiles(payoffs)
+        ]
     if n == 2:
         return _two_player(payoffs)
-    if shape == (2, 2, 2):
-        return _binary_equilibria(payoffs, _three_player_binary_candidates)
     return _reduced(payoffs)
+
+
+def cg_ms_joint(payoffs: np.ndarray) -> np.ndarray:
+    """The joint distribution of the CG-MS equilibrium (:func:`select_cg_ms` of all NE).
+
+    2x2 and 2x2x2 games skip the array form: equilibria stay tuples of P(action 0).
+    """
+    shape = payoffs.shape[1:]
+    if shape not in _BINARY_CANDIDATES:
+        return select_cg_ms(payoffs, mixed_nash(payoffs)).joint()
+    equilibria = _binary_profiles(payoffs)
+    support = [sum(2 if 0.0 < p < 1.0 else 1 for p in eq) for eq in equilibria]
+    widest = [eq for eq, size in zip(equilibria, support, strict=True) if size == max(support)]
+    best = widest[0]
+    if len(widest) > 1:
+        u0 = payoffs[0].reshape(-1).tolist()
+        profiles_ = profiles(shape)
+
+        def key(eq: tuple[float, ...]) -> tuple:
+            ego = 0.0
+            for u, prof in zip(u0, profiles_, strict=True):
+                weights = (p if a == 0 else 1.0 - p for p, a in zip(eq, prof, strict=True))
+                ego += u * math.prod(weights)
+            return (-round(ego, 12), tuple(round(x, 12) for p in eq for x in (p, 1.0 - p)))
+
+        best = min(widest, key=key)
+    joint = np.array([best[0], 1.0 - best[0]])
+    for p in best[1:]:
+        joint = np.multiply.outer(joint, [p, 1.0 - p])
+    return joint
 
 
 def select_cg_ms(payoffs: np.ndarray, equilibria: list[MixedEquilibrium]) -> MixedEquilibrium:
@@ -257,13 +288,13 @@ def _snap(p: float) -> float | None:
     return 0.0 if p < PROB_TOL else 1.0 if p > 1.0 - PROB_TOL else p
 
 
-def _binary_equilibria(payoffs: np.ndarray, candidates) -> list[MixedEquilibrium]:
-    """Verify and de-duplicate the candidate profiles ``(p_0, ..., p_{n-1})`` of a 2-action game."""
+def _binary_profiles(payoffs: np.ndarray) -> list[tuple[float, ...]]:
+    """Every NE of a 2x2 or 2x2x2 game as ``(p_0, ..., p_{n-1})``, verified, de-duplicated."""
     n = payoffs.shape[0]
     flat = payoffs.reshape(n, -1).tolist()
     shape = payoffs.shape[1:]
     pure = [tuple(1.0 - a for a in prof) for prof in pure_nash_flat(flat, shape)]
-    gains, raw = candidates(flat)
+    gains, raw = _BINARY_CANDIDATES[shape](flat)
     seen = set(pure)
     found = list(pure)
     for cand in raw:
@@ -276,7 +307,7 @@ def _binary_equilibria(payoffs: np.ndarray, candidates) -> list[MixedEquilibrium
         if all(_binary_regret(g(snapped), snapped[i]) <= REGRET_TOL for i, g in enumerate(gains)):
             seen.add(key)
             found.append(snapped)
-    return [MixedEquilibrium(tuple(np.array([p, 1.0 - p]) for p in eq)) for eq in found]
+    return found
 
 
 def _two_player_binary_candidates(flat: list[list[float]]):
@@ -368,6 +399,12 @@ def _three_player_binary_candidates(flat: list[list[float]]):
             if abs(slope) > TIE_TOL:
                 raw.append((-(c2 + g2 * p1) / slope, p1, p2))
     return gains, raw
+
+
+_BINARY_CANDIDATES = {
+    (2, 2): _two_player_binary_candidates,
+    (2, 2, 2): _three_player_binary_candidates,
+}
 
 
 def _affine_in(

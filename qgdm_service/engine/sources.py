@@ -17,7 +17,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .equilibria import mixed_nash, select_cg_ms
+from .equilibria import cg_ms_joint
 from .game import GameError
 from .quantum import CircuitSpec, Operator, distribution
 
@@ -118,5 +118,5 @@ def probabilities(
             p[profile] = 1.0 / len(pure_ne)
         return p, 0.0
     if method == "cg-ms":
-        return select_cg_ms(payoffs, mixed_nash(payoffs)).joint(), 0.0
+        return cg_ms_joint(payoffs), 0.0
     raise GameError(f"method: unknown method {method!r}; known: {', '.join(GAME_METHODS)}")

@@ -18,6 +18,7 @@ from qgdm_service.engine import (
     select_cg_ms,
     strictly_dominant,
 )
+from qgdm_service.engine.equilibria import cg_ms_joint
 
 TIE = 1e-12  # the engine's tie tolerance for payoff differences
 
@@ -411,3 +412,19 @@ def test_cg_ms_full_tie_takes_the_lexicographically_smallest() -> None:
 def test_cg_ms_needs_an_equilibrium() -> None:
     with pytest.raises(ValueError, match="no equilibrium"):
         select_cg_ms(BATTLE_OF_THE_SEXES, [])
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(
+    st.sampled_from([(2, 2), (2, 2, 2)]).flatmap(
+        lambda shape: arrays(
+            float,
+            (len(shape), *shape),
+            elements=st.sampled_from([0.0, 0.25, 0.5, 0.75, 1.0]) | st.floats(0, 1),
+        )
+    )
+)
+def test_fast_cg_ms_distribution_is_the_selected_equilibrium(u: np.ndarray) -> None:
+    # The 2-action fast path must pick exactly what the general selection rule picks.
+    expected = select_cg_ms(u, mixed_nash(u)).joint()
+    np.testing.assert_allclose(cg_ms_joint(u), expected, atol=1e-12)
