@@ -11,7 +11,8 @@ Conversions (schema conventions in :mod:`qgdm_service.world.schema`):
 * ``conflict_distance``: merge: from the front to the end of the acceleration lane (the merge
   point) for every vehicle before it; roundabout: the driving distance from the front to the
   start of the ring edge behind the ego's entry, for vehicles on the ring or on the ego's own
-  approach (negative while a vehicle's front is past it on that edge), None otherwise;
+  approach lane or the junction lane leaving it (negative while a vehicle's front is past it
+  on that edge), None otherwise (the other lane of a two-lane approach included);
 * ``road.merge_end_distance``: the ego's front to the end of the acceleration lane (>= 0).
 """
 
@@ -118,14 +119,24 @@ class StateBuilder:
         if entry_edge is None:
             return None
         lane = self.model.schema_lane.get(seen.lane_id, -1)
-        if lane < 0 and seen.edge_id != ego.edge_id and seen.id != ego.id:
-            same_entry = seen.lane_id.startswith(":") and self._entering(seen) == entry_edge
-            if not same_entry:
-                return None
+        if lane < 0 and seen.id != ego.id and not self._on_ego_path(seen, ego, entry_edge):
+            # Another approach, or the other lane of a multi-lane approach: the schema has
+            # one lane -1 for them all, so only the ego's own approach lane shares its frame.
+            return None
         if seen.edge_id == entry_edge:
             return -seen.lane_pos
         distance = libsumo.vehicle.getDrivingDistance(seen.id, entry_edge, 0.0)
         return None if distance <= NO_DISTANCE else distance
+
+    def _on_ego_path(self, seen: Observed, ego: Observed, entry_edge: str) -> bool:
+        """An approach vehicle ahead on the ego's own lane, or on the junction lane from it."""
+        if seen.lane_id == ego.lane_id:
+            return True
+        if not seen.lane_id.startswith(":") or self._entering(seen) != entry_edge:
+            return False
+        if ego.lane_id.startswith(":"):
+            return False
+        return seen.lane_id in {link[4] for link in libsumo.lane.getLinks(ego.lane_id)}
 
     def _entering(self, seen: Observed) -> str | None:
         """The ring edge a vehicle on an approach (or its junction lane) is about to enter."""

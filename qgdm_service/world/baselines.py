@@ -24,6 +24,7 @@ from .scenarios import (
     follow_accel,
     follower,
     leader,
+    path_leader,
     resolved_idm,
 )
 
@@ -60,20 +61,10 @@ def longitudinal(maneuver_accel: float) -> str:
     return "idle"
 
 
-def path_leader(game: ScenarioGame) -> int | None:
-    """The ego's leader on its own path (a roundabout ego joins ring lane 0 at ``x = 0``)."""
-    f = game.frame
-    ego_lane = int(f.lane[0])
-    if game.scenario != "roundabout" or ego_lane >= 0:
-        return leader(f, 0, ego_lane)
-    past_entry = (f.lane == 0) & (f.x - 0.5 * f.length >= 0.0)
-    ahead = (((f.lane == ego_lane) | past_entry) & (f.x > f.x[0])).nonzero()[0]
-    return None if len(ahead) == 0 else int(ahead[np.argmin(f.x[ahead])])
-
-
 def idm(game: ScenarioGame, params: Params) -> Choice:
     """IDM behind the leader on the ego's path; never changes lane."""
-    a = follow_accel(game.frame, 0, path_leader(game), resolved_idm(params, game.desired_speed))
+    ahead = path_leader(game.frame, game.scenario)
+    a = follow_accel(game.frame, 0, ahead, resolved_idm(params, game.desired_speed))
     return Choice(longitudinal(a), a, 0)
 
 

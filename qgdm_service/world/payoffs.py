@@ -1,10 +1,12 @@
 """COR-MP-style payoffs: every player's value of every joint profile, in [0, 1] (spec §4).
 
 Each profile is played out over a short horizon (all profiles at once, numpy): players hold
-their action's acceleration (speed floored at 0) and lane change (a linear lateral move over
-``lane_change_time``); every other nearby vehicle keeps its speed and lane. Each player is
-then scored on safety (gap and time-to-collision to every vehicle it overlaps laterally,
-worst case over the horizon), comfort, efficiency, objective and energy, combined as
+their action's acceleration (speed floored at 0; a lane changer its entry acceleration until
+half the move) and lane change (a linear lateral move over ``lane_change_time``); every other
+nearby vehicle keeps its lane and its speed, or brakes for its leader (IDM, never speeding
+up). Each player is then scored on safety (gap and time-to-collision to every vehicle it
+overlaps laterally, worst case over the horizon), comfort, efficiency, objective and energy,
+combined as
 ``u = S * (w_S + (1 - w_S) * V)`` with ``V`` the weighted mean of the other resources.
 The formulas are written out in docs/payoffs.md.
 """
@@ -16,7 +18,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .scenarios import Params, ScenarioGame
+from .scenarios import Params, ScenarioGame, resolved_idm, traffic_accels
 
 LATERAL_COMFORT_SHARE = 0.4
 """Share of the comfort score a full lane change costs (the rest is for acceleration)."""
@@ -86,16 +88,21 @@ def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
     count = len(source)
     flat = [a for player in game.actions for a in player]
     x0, y0, v0, length, width, lane = f.columns[:, source]
-    others = [0.0] * (count - m)
-    accel = np.array([a.accel for a in flat] + others)
-    lateral = np.array([a.lane_shift * f.lane_width for a in flat] + others)
+    # Traffic (everyone not playing) follows its leader: IDM acceleration from now on.
+    others = traffic_accels(f, len(game.actions), resolved_idm(params, game.desired_speed))
+    accel = np.concatenate(([a.accel for a in flat], others))
+    lateral = np.array([a.lane_shift * f.lane_width for a in flat] + [0.0] * (count - m))
     t, share = _times(params.horizon, params.steps, params.lane_change_time)
-    # Time until a braking vehicle stops (effectively never without braking): speed floors at 0.
-    t_stop = (v0 + 1e-9) / np.maximum(-accel, 1e-12)
     # Time first, (K+1, R): reductions over time run along the fast axis.
-    te = np.minimum(t[:, None], t_stop)  # time spent moving
-    x = x0 + te * (v0 + 0.5 * accel * te)
-    v = v0 + accel * te
+    if any(a.entry_accel is not None for a in flat):
+        # Two phases: the entry acceleration until half the lane change, then ``accel``.
+        entry = np.array([a.accel if a.entry_accel is None else a.entry_accel for a in flat])
+        entry = np.concatenate((entry, others))
+        switch = 0.5 * params.lane_change_time
+        x, v = _advance(x0, v0, entry, np.minimum(t, switch)[:, None])
+        x, v = _advance(x, v, accel, np.maximum(t - switch, 0.0)[:, None])
+    else:
+        x, v = _advance(x0, v0, accel, t[:, None])
     y = y0 + share[:, None] * lateral
     if game.scenario == "roundabout":  # an approach-road vehicle is on the ring past x = 0
         y[(lane < 0.0) & (x + 0.5 * length >= 0.0)] = 0.0
@@ -144,6 +151,15 @@ def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
     return _Rows(between, rows, terms)
 
 
+def _advance(
+    x0: np.ndarray, v0: np.ndarray, accel: np.ndarray, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Position and speed after holding ``accel`` for ``t`` from ``(x0, v0)`` (speed >= 0)."""
+    t_stop = np.where(accel < 0.0, v0 / np.maximum(-accel, 1e-12), np.inf)  # braking to 0
+    te = np.minimum(t, t_stop)  # time spent moving
+    return x0 + te * (v0 + 0.5 * accel * te), np.maximum(v0 + accel * te, 0.0)
+
+
 def _pair_safety(
     x: np.ndarray,
     y: np.ndarray,
@@ -167,7 +183,8 @@ def _pair_safety(
     v_j = v[1:, :, None]
     v_i = v[1:, None, :m]
     closing = np.maximum((v_i - v_j) * np.sign(later), 0.0)  # > 0: they approach each other
-    required = params.safe_headway * np.maximum(v_i, v_j)
+    # The headway is the rear vehicle's: pulling away from a stopped follower costs nothing.
+    required = params.safe_headway * np.where(later > 0.0, v_i, v_j)
     required += max(params.safe_gap, MIN_SAFE_GAP)
     required += params.ttc_ref * closing
     score = np.where(overlap[1:], -np.expm1(-gap / required), 1.0).min(axis=0)

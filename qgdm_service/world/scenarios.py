@@ -14,6 +14,10 @@ One module for every front end (highway-env and SUMO alike). Per scenario (spec 
   EV: 0 Change-lane-left, 1 Change-lane-right, 2 Idle (longitudinal by IDM); IV: 0 Accelerate,
   1 Decelerate, 2 Idle. Lane changes to lanes that do not exist are removed.
 
+The ego's Merge adapts its speed to the lane-0 gap (:func:`merge_accel`); its Decelerate brakes
+harder than ``decel`` when stopping behind its path leader (or at its roundabout entry) needs
+it; a lane change follows the old lane's leader too until it has crossed (docs/payoffs.md §3).
+
 Vehicles are mapped to one frame: ``x`` (m, centre, along the road) and ``y`` (m, lateral,
 ``lane * lane_width + d``). In a roundabout ``x = -(conflict_distance + length / 2)`` so the
 ego's entry point is ``x = 0`` and vehicles without a conflict distance are left out; an
@@ -217,6 +221,9 @@ class Action:
     """Longitudinal acceleration held over the horizon, m/s²."""
     lane_shift: int
     """Lanes moved to the left (negative: right) over the horizon."""
+    entry_accel: float | None = None
+    """Acceleration while still in the old lane (the first half of a lane change), m/s²;
+    None: ``accel`` throughout. A lane changer follows both leaders until it has crossed."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -352,7 +359,7 @@ def build_game(state: WorldState, params: Params, keep_speed: bool = False) -> S
         )
     frame = Frame(ids, *columns, columns, width)
     idm = resolved_idm(params, desired)
-    ego_actions = _ego_actions(state, params, frame, idm)
+    ego_actions = _ego_actions(state, params, frame, idm, entry)
     iv_actions = _iv_actions(scenario, params.accel, params.decel, keep_speed)
     actions = (ego_actions,) + (iv_actions,) * len(chosen)
     # A-priori lanes: the merge ego's is lane 0; the others keep theirs; None = no preference.
@@ -372,18 +379,28 @@ def build_game(state: WorldState, params: Params, keep_speed: bool = False) -> S
 
 
 def _ego_actions(
-    state: WorldState, params: Params, frame: Frame, idm: IdmParams
+    state: WorldState, params: Params, frame: Frame, idm: IdmParams, entry: float | None
 ) -> tuple[Action, ...]:
-    """The ego's feasible actions, in the spec's order."""
+    """The ego's feasible actions, in the spec's order (``entry``: roundabout entry distance)."""
     road = state.road
     ego_lane = int(frame.lane[0])
     up, down = params.accel, -params.decel
+    if state.scenario != "highway":
+        # Decelerate brakes at least ``decel``, harder if that is what stops the ego behind
+        # the leader on its path (a queue, the end of the acceleration lane) or, in a
+        # roundabout, at its entry point (yielding).
+        need = stopping_decel(frame, path_leader(frame, state.scenario), idm.s0)
+        if entry is not None and entry > 0.0:
+            need = max(need, min(float(frame.v[0]) ** 2 / (2.0 * entry), MAX_BRAKE))
+        brake = min(down, -need)
+        decelerate = _action("decelerate", brake, 0)
     if state.scenario == "roundabout" or (state.scenario == "merge" and ego_lane >= 0):
-        return (_action("accelerate", up, 0), _action("decelerate", down, 0))
+        return (_action("accelerate", up, 0), decelerate)
     if state.scenario == "merge":
         end = road.merge_end_distance
-        merge = (_action("merge", 0.0, -ego_lane),) if end is None or end > 0.0 else ()
-        return (*merge, _action("decelerate", down, 0))
+        if end is not None and end <= 0.0:
+            return (decelerate,)
+        return (_action("merge", merge_accel(frame, params, idm), -ego_lane), decelerate)
     moves = [
         (name, shift)
         for name, shift in (("lane_left", 1), ("lane_right", -1))
@@ -391,8 +408,12 @@ def _ego_actions(
     ]
     moves.append(("idle", 0))
     accels = lane_accels(frame, [ego_lane + shift for _, shift in moves], idm)
+    # Until it has crossed, a lane changer also follows the leader of its own lane (as
+    # highway-env's IDM does): the lane change gains nothing on that leader's risk.
+    own = accels[-1]
     return tuple(
-        _action(name, accel, shift) for (name, shift), accel in zip(moves, accels, strict=True)
+        _action(name, accel, shift, min(accel, own) if shift else None)
+        for (name, shift), accel in zip(moves, accels, strict=True)
     )
 
 
@@ -405,8 +426,10 @@ def _iv_actions(scenario: str, accel: float, decel: float, keep_speed: bool) -> 
     return actions
 
 
-def _action(maneuver: str, accel: float, lane_shift: int) -> Action:
-    return Action(LABELS[maneuver], maneuver, accel, lane_shift)
+def _action(
+    maneuver: str, accel: float, lane_shift: int, entry_accel: float | None = None
+) -> Action:
+    return Action(LABELS[maneuver], maneuver, accel, lane_shift, entry_accel)
 
 
 def leader(frame: Frame, index: int, lane: int) -> int | None:
@@ -421,6 +444,87 @@ def follower(frame: Frame, index: int, lane: int) -> int | None:
     behind = ((frame.lane == lane) & (frame.x <= frame.x[index])).nonzero()[0]
     behind = behind[behind != index]
     return None if len(behind) == 0 else int(behind[np.argmax(frame.x[behind])])
+
+
+def merge_accel(frame: Frame, params: Params, idm: IdmParams) -> float:
+    """The merge's acceleration: it adapts the ego's speed to the gap in lane 0.
+
+    IDM behind the lane-0 leader, and no faster than keeps the ego ``s0`` behind the point
+    where that leader would stop if it braked with ``decel`` (its Decelerate), within the
+    Accelerate / Decelerate range: a slow ego speeds up into a gap behind an IV, a fast one
+    falls back behind it.
+    """
+    up, down = params.accel, -params.decel
+    ahead = leader(frame, 0, 0)
+    accel = follow_accel(frame, 0, ahead, idm)
+    if ahead is not None:
+        h, v, v_lead = params.horizon, float(frame.v[0]), float(frame.v[ahead])
+        braking = max(params.decel, 1e-6)
+        travel = (
+            v_lead * v_lead / (2.0 * braking)
+            if v_lead < braking * h
+            else v_lead * h - 0.5 * braking * h * h
+        )
+        gap = float(frame.x[ahead] - frame.x[0] - 0.5 * (frame.length[ahead] + frame.length[0]))
+        room = gap + travel - idm.s0
+        if room >= 0.5 * v * h:  # reachable without stopping within the horizon
+            accel = min(accel, 2.0 * (room - v * h) / (h * h))
+        else:
+            accel = min(accel, -v * v / (2.0 * max(room, 0.1)))
+    return min(max(accel, down), up)
+
+
+def path_leader(frame: Frame, scenario: str) -> int | None:
+    """The ego's leader on its own path (a roundabout ego joins ring lane 0 at ``x = 0``)."""
+    ego_lane = int(frame.lane[0])
+    if scenario != "roundabout" or ego_lane >= 0:
+        return leader(frame, 0, ego_lane)
+    past_entry = (frame.lane == 0) & (frame.x - 0.5 * frame.length >= 0.0)
+    ahead = (((frame.lane == ego_lane) | past_entry) & (frame.x > frame.x[0])).nonzero()[0]
+    return None if len(ahead) == 0 else int(ahead[np.argmin(frame.x[ahead])])
+
+
+def stopping_decel(frame: Frame, ahead: int | None, s0: float) -> float:
+    """Braking (m/s², >= 0) that ends the ego's closing on ``ahead`` ``s0`` behind it.
+
+    Kinematic, the leader keeping its speed: ``dv² / (2 (gap - s0))``, at most MAX_BRAKE.
+    """
+    if ahead is None:
+        return 0.0
+    closing = float(frame.v[0] - frame.v[ahead])
+    if closing <= 0.0:
+        return 0.0
+    gap = float(frame.x[ahead] - frame.x[0] - 0.5 * (frame.length[ahead] + frame.length[0]))
+    return min(closing * closing / (2.0 * max(gap - s0, 0.1)), MAX_BRAKE)
+
+
+def traffic_accels(frame: Frame, first: int, idm: IdmParams) -> np.ndarray:
+    """Acceleration of every frame vehicle from ``first`` on: it keeps its speed unless the
+    IDM behind its leader now (the nearest frame vehicle ahead on its lane) says brake.
+
+    Never faster than now (a queue is not assumed to clear); standing obstacles stay.
+    """
+    x, v, lane, length = frame.x, frame.v, frame.lane, frame.length
+    order = np.lexsort((x, lane))  # by lane, then along the road: a leader comes next
+    behind, ahead = order[:-1], order[1:]
+    same = lane[behind] == lane[ahead]
+    leader_of = np.full(len(x), -1)
+    leader_of[behind[same]] = ahead[same]
+    lead = leader_of[first:]
+    found = lead >= 0
+    accel = np.zeros(len(lead))
+    if not found.any():
+        return accel
+    i, j = np.arange(first, len(x))[found], lead[found]
+    speed = v[i]
+    gap = np.maximum(x[j] - x[i] - 0.5 * (length[j] + length[i]), 0.1)
+    desired = idm.s0 + np.maximum(
+        speed * (idm.T + (speed - v[j]) / (2.0 * math.sqrt(idm.a * idm.b))), 0.0
+    )
+    free = 1.0 - (speed / idm.v0) ** idm.delta
+    # At most 0: a standing obstacle (the end of the acceleration lane) stays where it is.
+    accel[found] = np.minimum(np.maximum(idm.a * (free - (desired / gap) ** 2), -MAX_BRAKE), 0.0)
+    return accel
 
 
 def follow_accel(frame: Frame, index: int, ahead: int | None, idm: IdmParams) -> float:

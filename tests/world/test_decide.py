@@ -239,3 +239,49 @@ def test_any_state_gets_a_finite_wire_ready_decision(state):
     assert -1 <= d.target_lane < state.road.lane_count
     assert len(d.players) <= 1 + state.params.get("players", 3)
     msgspec.json.encode(d)
+
+
+def merge_state(method: str, ego_speed: float, iv_ahead: float, iv_speed: float) -> WorldState:
+    """A slow ego 25 m before the ramp's end, a lane-0 IV ``iv_ahead`` m ahead (centres)."""
+    return world(
+        "merge", method,
+        [Vehicle("ego", -1, 280.0, ego_speed), Vehicle("a", 0, 280.0 + iv_ahead, iv_speed)],
+        merge_end_distance=25.0, speed_limit=20.0,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("method", [*GAME_METHODS, "cor-mp"])
+def test_a_slow_ego_lets_the_iv_alongside_pass_then_merges_in_behind_it(method):
+    # Alongside a faster IV the ego falls back (staying, or already merging in behind it).
+    alongside = decide(merge_state(method, 8.0, 3.0, 12.0))
+    assert alongside.maneuver in ("decelerate", "merge") and alongside.target_accel < 0.0
+    # Stopped, the IV now 12 m ahead: the merge speeds up into the gap behind it.
+    behind = decide(merge_state(method, 0.0, 12.0, 10.0))
+    assert behind.maneuver == "merge" and behind.target_lane == 0
+    assert 0.0 < behind.target_accel <= 1.5 and 0.0 < behind.target_speed < 10.0
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_roundabout_ego_closing_on_a_stopped_queue_leader_decelerates(method):
+    # Decelerate at the nominal 2 m/s² would not stop in time, and a follower comes up behind.
+    state = world(
+        "roundabout", method,
+        [Vehicle("ego", -1, 0.0, 10.0, conflict_distance=30.0),
+         Vehicle("queue", -1, 0.0, 0.0, conflict_distance=12.0),
+         Vehicle("follower", -1, 0.0, 11.0, conflict_distance=62.0),
+         Vehicle("ring", 0, 0.0, 8.0, conflict_distance=25.0)],
+        speed_limit=13.9,
+    )  # fmt: skip
+    d = decide(state)
+    assert d.maneuver == "decelerate" and d.target_accel < -2.0
+
+
+@pytest.mark.parametrize("method", [*GAME_METHODS, "cor-mp", "mobil", "idm-mobil"])
+def test_a_highway_ego_behind_a_slow_leader_moves_to_the_free_lane(method):
+    state = world(
+        "highway", method,
+        [Vehicle("ego", 0, 100.0, 25.0), Vehicle("slow", 0, 140.0, 18.0)],
+        lane_count=2, speed_limit=30.0,
+    )  # fmt: skip
+    d = decide(state)
+    assert d.maneuver == "lane_left" and d.target_lane == 1
