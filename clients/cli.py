@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 PROG = "qgdm-bench"
 _BENCH_MODULES = ("highway_env", "gymnasium", "matplotlib", "pandas")
@@ -53,47 +53,70 @@ def _run(args: argparse.Namespace) -> int:
             raise ValueError("--episodes must be >= 0, --workers >= 1, --timeout > 0")
     except ValueError as exc:
         return _fail("run", exc)
+    if settings.in_process:
+        return _play(settings, args.out)
     if args.serve:
-        from qgdm_service.service.embedded import EmbeddedService, EmbeddedServiceError
-
-        try:
-            with EmbeddedService() as service:
-                print(f"{PROG} run: started qgdm serve on {service.endpoint}", file=sys.stderr)
-                settings = dataclasses.replace(
-                    settings, connect=(service.endpoint,), namespace=service.namespace
-                )
-                return _play(settings, args.out)
-        except EmbeddedServiceError as exc:
-            return _fail("run", exc)
-    if not settings.in_process:
+        return _play_embedded(
+            settings, args.out, lambda at: f"{PROG} run: started qgdm serve on {at}"
+        )
+    if args.connect:
         problem = _service_problem(settings)
-        if problem:
-            return _fail("run", problem)
-    return _play(settings, args.out)
+        return _fail("run", problem) if problem else _play(settings, args.out)
+    from qgdm_service.service.transport import DEFAULT_ENDPOINT
+
+    settings = dataclasses.replace(settings, connect=(DEFAULT_ENDPOINT,))
+    problem = _service_problem(settings)
+    if problem is None:
+        print(f"{PROG} run: using qgdm serve at {DEFAULT_ENDPOINT} (namespace"
+              f" {settings.namespace})", file=sys.stderr)  # fmt: skip
+        return _play(settings, args.out)
+    return _play_embedded(
+        settings,
+        args.out,
+        lambda at: (
+            f"{PROG} run: no qgdm serve at {DEFAULT_ENDPOINT} (namespace"
+            f" {settings.namespace}); started an embedded one on {at} for this run"
+        ),
+    )
+
+
+def _play_embedded(settings, out: str, notice: Callable[[str], str]) -> int:
+    """Run with a ``qgdm serve`` replica started for the run; ``notice(endpoint)`` on stderr."""
+    from qgdm_service.service.embedded import EmbeddedService, EmbeddedServiceError
+
+    try:
+        with EmbeddedService() as service:
+            print(notice(service.endpoint), file=sys.stderr, flush=True)
+            settings = dataclasses.replace(
+                settings, connect=(service.endpoint,), namespace=service.namespace
+            )
+            return _play(settings, out)
+    except EmbeddedServiceError as exc:
+        return _fail("run", exc)
 
 
 def _play(settings, out: str) -> int:
     """Run the episodes of ``settings`` into the store at ``out``."""
-    from clients.highway.runner import EpisodeError, print_progress, run
+    from clients.highway.runner import EpisodeError, run
     from qgdm_service.evaluation.store import ResultsStore
 
     store = ResultsStore(out)
     try:
-        run(settings, store, print_progress)
+        run(settings, store, sys.stderr)
     except KeyboardInterrupt:
         print(f"{PROG} run: interrupted; finished episodes are kept in {store.path}",
               file=sys.stderr)  # fmt: skip
         return 130
     except EpisodeError as exc:
         return _fail("run", f"{exc}; finished episodes are kept in {store.path}")
-    except OSError as exc:
+    except (OSError, ValueError) as exc:
         return _fail("run", f"cannot write {store.path}: {exc}")
     print(f"results: {store.path}")
     return 0
 
 
 def _service_problem(settings) -> str | None:
-    """Why the service cannot be used (no replica reachable), or None."""
+    """Why the service at ``settings.connect`` cannot be used (no replica answers), or None."""
     from qgdm_service.service.client import QGDMClient
 
     try:
@@ -108,7 +131,7 @@ def _service_problem(settings) -> str | None:
         return f"cannot open a Zenoh session to {', '.join(settings.connect)}: {exc}"
     return (
         f"no qgdm serve replica reachable at {', '.join(settings.connect)};"
-        " start 'qgdm serve' or pass --in-process"
+        " start 'qgdm serve', or pass --serve or --in-process"
     )
 
 
@@ -164,14 +187,17 @@ def build_parser() -> argparse.ArgumentParser:
         "--connect",
         action="append",
         metavar="ENDPOINT",
-        help=f"Zenoh endpoint of qgdm serve (default {DEFAULT_ENDPOINT})",
+        help=f"Zenoh endpoint of qgdm serve (repeatable); without --connect, --serve and"
+        f" --in-process: {DEFAULT_ENDPOINT} if a replica answers there, else an embedded one",
     )
     run.add_argument("--timeout", type=float, default=0.5, help="decision deadline, s")
     run.add_argument("--namespace", default="qgdm", help="key prefix of the service (qgdm)")
     run.add_argument("--sim-hz", type=int, default=None, help="simulation frequency (10)")
     run.add_argument("--policy-hz", type=int, default=None, help="decision frequency (2)")
     run.set_defaults(func=_run)
-    rep = sub.add_parser("report", help="print the summary table of a run and write plots")
+    rep = sub.add_parser(
+        "report", help="print the report of a run; write summary.md, summary.csv and cr_sr.png"
+    )
     rep.add_argument("run", help="run directory")
     rep.add_argument("--no-plots", action="store_true", help="skip the matplotlib plots")
     rep.set_defaults(func=_report)
@@ -183,10 +209,6 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``qgdm-bench`` console script."""
     args = build_parser().parse_args(argv)
-    if args.command == "run" and not (args.in_process or args.serve or args.connect):
-        from qgdm_service.service.transport import DEFAULT_ENDPOINT
-
-        args.connect = [DEFAULT_ENDPOINT]
     try:
         return args.func(args)
     except ModuleNotFoundError as exc:

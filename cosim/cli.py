@@ -5,10 +5,11 @@
 ``seed .. seed+R-1``, over ``--workers`` processes: libsumo holds one simulation per process).
 Decisions come from an in-process client (default), a running ``qgdm serve``
 (``--connect tcp/127.0.0.1:7447``), or a replica started for the run (``--serve``).
-Results: ``<out>/episodes.jsonl`` (one row per ego trip),
-``<out>/network.jsonl`` (one summary per run), ``<out>/run.json`` (settings); a re-run skips
-runs whose trips are all stored. ``qgdm-cosim report <out>`` prints the same table as
-``qgdm-bench report`` (one row per network x method) and the network-level summary.
+Results: ``<out>/episodes.csv`` (one row per ego trip: the shared episode columns plus the
+trip's own), ``<out>/network.jsonl`` (one summary per run), ``<out>/run.json`` (settings); a
+re-run skips runs whose trips are all stored. ``qgdm-cosim report <out>`` prints the same
+report as ``qgdm-bench report`` (one row per network x method, paired tests against qgdm-g
+when it was run, summary.md / summary.csv / cr_sr.png) and the network-level summary.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 * Longitudinal (merge, roundabout, while the maneuver is open): the ego tracks
   ``target_speed`` (clipped to ``[0, speed limit]``) with its P controller, its acceleration
   limited to ``|target_accel|`` (at least ``MIN_ACCEL_AUTHORITY``) and to the ego's comfort /
-  braking range; a ``merge`` aims at least MIN_MERGE_SPEED. Highway: the longitudinal stays
+  braking range. Highway: the longitudinal stays
   with IDM (the paper's set-up).
 * Lateral: ``target_lane`` (schema numbering, -1 = ramp) is mapped to highway-env's lane id and
   set as ``target_lane_index`` when that lane is reachable from where the ego is; a merge
@@ -18,8 +18,6 @@ from qgdm_service.world.schema import DecisionMsg
 
 MIN_ACCEL_AUTHORITY = 1.0
 """m/s²: the least acceleration the ego may use to reach a target speed (idle decisions)."""
-MIN_MERGE_SPEED = 3.0
-"""m/s: a merge decision aims at least this fast (a car cannot steer into a gap standing still)."""
 
 _ACCELERATION_LANE = ("b", "c", MERGE_MAIN_LANES)
 
@@ -30,8 +28,6 @@ def apply_decision(env: ScenarioEnv, decision: DecisionMsg) -> None:
     if env.SCENARIO != "highway":
         ego.longitudinal = "command"
         speed = float(decision.target_speed)
-        if decision.maneuver == "merge":
-            speed = max(speed, MIN_MERGE_SPEED)
         ego.command_speed = min(max(speed, 0.0), env.SPEED_LIMIT)
         ego.accel_authority = max(abs(float(decision.target_accel)), MIN_ACCEL_AUTHORITY)
     if env.SCENARIO == "merge":

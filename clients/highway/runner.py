@@ -11,18 +11,22 @@ world, ask the decider, apply the decision; then advance the simulation frame by
 * ``timeout``: the scenario's time limit passed first (also a failure: not a success).
 
 Episode ``i`` of a run with seed ``S`` uses seed ``S + i`` in every scenario and for every
-method: same initial setup and same IV draws (common random numbers).
+method: same initial setup and same IV draws (common random numbers). A run (:func:`run`)
+plays its pending episodes group by group (scenario, then method, then episode), so each
+(scenario, method) has its own progress line, and stores each one the moment it ends.
 """
 
 from __future__ import annotations
 
 import multiprocessing
-import sys
 import time
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from statistics import fmean
+from typing import TextIO
+
+import numpy as np
 
 from clients.highway.adapter import apply_decision, finish_maneuver
 from clients.highway.observe import observe
@@ -33,6 +37,7 @@ from clients.highway.scenarios import (
     make_scenario,
 )
 from qgdm_service.evaluation.metrics import EpisodeRecord
+from qgdm_service.evaluation.progress import Progress
 from qgdm_service.evaluation.store import ResultsStore
 from qgdm_service.world.schema import DecisionMsg, WorldState
 
@@ -67,7 +72,7 @@ def run_episode(
     steps: Counter[str] = Counter()
     maneuvers: Counter[str] = Counter()
     fallbacks = 0
-    decision_s = 0.0
+    latencies: list[float] = []
     speeds: list[float] = []
     accels: list[float] = []
     headways: list[float] = []
@@ -81,7 +86,7 @@ def run_episode(
             state = observe(env, method, f"{scenario}:{episode}:{decision_step}")
             started = time.perf_counter()
             decision = decide(state)
-            decision_s += time.perf_counter() - started
+            latencies.append(time.perf_counter() - started)
             apply_decision(env, decision)
             steps[decision.step] += 1
             maneuvers[decision.maneuver] += 1
@@ -108,6 +113,7 @@ def run_episode(
             if outcome is not None:
                 break
     decisions = sum(steps.values())
+    p50, p99 = np.percentile(latencies, [50, 99]) * 1e3 if latencies else (None, None)
     return EpisodeRecord(
         scenario=scenario,
         method=method,
@@ -122,7 +128,9 @@ def run_episode(
         steps=dict(steps),
         maneuvers=dict(maneuvers),
         fallbacks=fallbacks,
-        decision_ms=1e3 * decision_s / decisions if decisions else 0.0,
+        decision_ms=1e3 * sum(latencies) / decisions if decisions else 0.0,
+        decision_p50_ms=None if p50 is None else float(p50),
+        decision_p99_ms=None if p99 is None else float(p99),
         wall_s=time.perf_counter() - wall,
     )
 
@@ -178,18 +186,30 @@ def _make_client(settings: RunSettings):
 _worker: dict = {}
 
 
-def _init_worker(settings: RunSettings) -> None:
+def init_worker(settings: RunSettings) -> None:
+    """Open this process's decision client (worker initializer; also the serial run's)."""
     _worker["settings"] = settings
     _worker["client"] = _make_client(settings)
     _worker["envs"] = {}
+
+
+def close_worker() -> None:
+    """Close the client opened by :func:`init_worker` in this process."""
+    if "client" in _worker:
+        _worker["client"].close()
+    _worker.clear()
 
 
 class EpisodeError(RuntimeError):
     """An episode could not be played (e.g. the service rejected a world state)."""
 
 
-def _play(task: tuple[str, str, int]) -> EpisodeRecord:
-    """Play one (scenario, method, episode) task in this worker."""
+Task = tuple[str, str, int]
+"""(scenario, method, episode)."""
+
+
+def play_task(task: Task) -> EpisodeRecord:
+    """Play one task in this process, with the client of :func:`init_worker`."""
     scenario, method, episode = task
     settings: RunSettings = _worker["settings"]
     envs = _worker["envs"]
@@ -203,23 +223,41 @@ def _play(task: tuple[str, str, int]) -> EpisodeRecord:
         raise EpisodeError(f"{scenario} / {method} / episode {episode}: {exc}") from None
 
 
-def pending_tasks(settings: RunSettings, done: set[tuple[str, str, int]]) -> list[tuple]:
-    """Tasks not yet in the store, episode-major so a partial run covers every group."""
+def pending_tasks(settings: RunSettings, done: set[Task]) -> list[Task]:
+    """Tasks not yet in the store, group by group (scenario, method), episodes in order."""
     return [
         (scenario, method, episode)
-        for episode in range(settings.episodes)
         for scenario in settings.scenarios
         for method in settings.methods
+        for episode in range(settings.episodes)
         if (scenario, method, episode) not in done
     ]
 
 
-def run(
-    settings: RunSettings, store: ResultsStore, progress: Callable[[str], None] | None = None
-) -> int:
-    """Play every pending episode of ``settings`` into ``store``; return how many were played."""
+def play(settings: RunSettings, tasks: Sequence[Task]) -> Iterable[EpisodeRecord]:
+    """Play ``tasks`` (over ``settings.workers`` spawned processes), yielding each record as
+    it finishes (in completion order when parallel)."""
+    workers = max(1, min(settings.workers, len(tasks)))
+    if workers == 1:
+        init_worker(settings)
+        try:
+            yield from map(play_task, tasks)
+        finally:
+            close_worker()
+        return
+    context = multiprocessing.get_context("spawn")
+    with context.Pool(workers, initializer=init_worker, initargs=(settings,)) as pool:
+        yield from pool.imap_unordered(play_task, tasks, chunksize=1)
+
+
+def run(settings: RunSettings, store: ResultsStore, stream: TextIO | None = None) -> int:
+    """Play every pending episode of ``settings`` into ``store``; return how many were played.
+
+    ``stream`` (stderr in the CLI) gets a count line and the progress lines; None: silent.
+    """
     check_frequencies(settings)
-    tasks = pending_tasks(settings, store.done())
+    done = store.done()
+    tasks = pending_tasks(settings, done)
     store.write_run(
         {
             "scenarios": list(settings.scenarios),
@@ -230,46 +268,23 @@ def run(
             "policy_frequency": settings.policy_frequency,
         }
     )
-    say = progress or (lambda _line: None)
-    total = len(tasks)
-    say(f"{total} episode(s) to play, {len(store.done())} already stored")
-    if not total:
+    if stream is not None:
+        print(f"{len(tasks)} episode(s) to play, {len(done)} already stored", file=stream)
+    if not tasks:
         return 0
-    started = time.perf_counter()
-    workers = max(1, min(settings.workers, total))
-    if workers == 1:
-        _init_worker(settings)
-        try:
-            results = map(_play, tasks)
-            _collect(results, store, total, started, say)
-        finally:
-            _worker["client"].close()
-            _worker.clear()
-    else:
-        context = multiprocessing.get_context("spawn")
-        with context.Pool(workers, initializer=_init_worker, initargs=(settings,)) as pool:
-            _collect(pool.imap_unordered(_play, tasks, chunksize=1), store, total, started, say)
-    return total
+    progress = Progress(Counter(task[:2] for task in tasks), stream) if stream else None
+    try:
+        for record in play(settings, tasks):
+            store.append(record)
+            if progress is not None:
+                progress.episode((record.scenario, record.method), record.outcome)
+    finally:
+        if progress is not None:
+            progress.close()
+    return len(tasks)
 
 
-def _collect(results, store: ResultsStore, total: int, started: float, say) -> None:
-    """Store each finished episode at once and report progress about every 2 s."""
-    last = 0.0
-    outcomes: Counter[str] = Counter()
-    for k, record in enumerate(results, 1):
-        store.append(record)
-        outcomes[record.outcome] += 1
-        now = time.perf_counter()
-        if now - last >= 2.0 or k == total:
-            last = now
-            rate = k / (now - started)
-            tally = " ".join(f"{name}={count}" for name, count in sorted(outcomes.items()))
-            say(f"[{k}/{total}] {rate:.2f} episodes/s  {tally}")
-
-
-def print_progress(line: str) -> None:
-    """Progress lines go to stderr (stdout stays for results)."""
-    print(line, file=sys.stderr, flush=True)
-
-
-__all__: Sequence[str] = ("EpisodeError", "RunSettings", "pending_tasks", "run", "run_episode")
+__all__: Sequence[str] = (
+    "EpisodeError", "RunSettings", "close_worker", "init_worker", "pending_tasks", "play",
+    "play_task", "run", "run_episode",
+)  # fmt: skip

@@ -3,8 +3,10 @@
 CR: share of episodes with an ego collision; SR: share with no collision and not stuck (the
 ego completed its maneuver in time); n_col: number of collision episodes; headway, speed,
 acceleration, duration: means over episodes of per-episode means; CLL / CLR / KL: shares of
-lane-left / lane-right / keep-lane decisions among all decisions; ``eu_episodes``: share of
-episodes with at least one step-3 ('expected_utility') decision (do real conflicts arise?).
+lane-left / lane-right / keep-lane decisions among all decisions; ``eu_decisions``: share of
+dilemma (step-3, 'expected_utility') decisions; ``eu_episodes``: share of episodes with at
+least one (do real conflicts arise?). :func:`compare` pairs every method with a reference
+method on the same episodes (same seeds) and tests the difference with an exact McNemar test.
 """
 
 from __future__ import annotations
@@ -16,6 +18,14 @@ from statistics import fmean
 
 import msgspec
 
+from qgdm_service.engine.pipeline import STEPS
+from qgdm_service.service.client import FALLBACK_STEP
+from qgdm_service.world.decide import BASELINE_STEP
+
+DECISION_STEPS = (*STEPS, BASELINE_STEP, FALLBACK_STEP)
+"""What can decide: the pipeline's three steps, a baseline method, the client's fallback."""
+REFERENCE_METHOD = "qgdm-g"
+"""The method every other one is compared with (paired, same seeds)."""
 OUTCOMES = ("success", "collision", "stuck", "timeout")
 Z95 = 1.959963984540054
 """Two-sided 95 % standard-normal quantile."""
@@ -43,6 +53,9 @@ class EpisodeRecord(msgspec.Struct, forbid_unknown_fields=False):
     fallbacks: int = 0
     decision_ms: float = 0.0
     """Mean wall time of one decision request, ms (client side, round trip)."""
+    decision_p50_ms: float | None = None
+    """Median decision round trip of the episode, ms (None: not measured per decision)."""
+    decision_p99_ms: float | None = None
     wall_s: float = 0.0
     """Wall time of the whole episode, s."""
 
@@ -53,6 +66,19 @@ class EpisodeRecord(msgspec.Struct, forbid_unknown_fields=False):
     @property
     def success(self) -> bool:
         return self.outcome == "success"
+
+    @property
+    def stuck(self) -> bool:
+        return self.outcome == "stuck"
+
+    @property
+    def keep_lane(self) -> int:
+        """Decisions that were not a lane change."""
+        return (
+            self.decisions
+            - self.maneuvers.get("lane_left", 0)
+            - self.maneuvers.get("lane_right", 0)
+        )
 
     def key(self) -> tuple[str, str, int]:
         return (self.scenario, self.method, self.episode)
@@ -138,9 +164,71 @@ def _summary(scenario: str, method: str, rows: list[EpisodeRecord]) -> Summary:
         decisions=decisions,
         cll=_share(maneuvers["lane_left"], decisions),
         clr=_share(maneuvers["lane_right"], decisions),
-        kl=_share(decisions - maneuvers["lane_left"] - maneuvers["lane_right"], decisions),
+        kl=_share(sum(r.keep_lane for r in rows), decisions),
         eu_decisions=_share(steps["expected_utility"], decisions),
         eu_episodes=_share(sum(1 for r in rows if r.steps.get("expected_utility")), n),
         fallbacks=sum(r.fallbacks for r in rows),
         decision_ms=fmean(timed) if timed else 0.0,
     )
+
+
+def exact_mcnemar(only_first: int, only_second: int) -> float:
+    """Two-sided exact McNemar p-value: binomial test of the discordant pairs against 1/2."""
+    from scipy.stats import binomtest  # scipy.stats takes long to import: only for reports
+
+    discordant = only_first + only_second
+    if discordant == 0:
+        return 1.0
+    return float(binomtest(only_first, discordant, 0.5, alternative="two-sided").pvalue)
+
+
+class Paired(msgspec.Struct):
+    """One outcome of ``method`` against the reference on the episodes both played."""
+
+    pairs: int
+    method_only: int
+    """Pairs where only ``method`` had the outcome (e.g. collided)."""
+    reference_only: int
+    p_value: float
+
+
+class Comparison(msgspec.Struct):
+    """A method against the reference method in one scenario (paired by episode and seed)."""
+
+    scenario: str
+    method: str
+    reference: str
+    collision: Paired
+    success: Paired
+
+
+def _paired(pairs: list[tuple[EpisodeRecord, EpisodeRecord]], outcome: str) -> Paired:
+    mine = sum(1 for m, r in pairs if getattr(m, outcome) and not getattr(r, outcome))
+    theirs = sum(1 for m, r in pairs if getattr(r, outcome) and not getattr(m, outcome))
+    return Paired(len(pairs), mine, theirs, exact_mcnemar(mine, theirs))
+
+
+def compare(
+    records: Iterable[EpisodeRecord], reference: str = REFERENCE_METHOD
+) -> list[Comparison]:
+    """Every other method of each scenario against ``reference``, on the common episodes."""
+    by_key = {(r.scenario, r.method, r.episode, r.seed): r for r in records}
+    groups = sorted({(s, m) for s, m, _, _ in by_key if m != reference})
+    comparisons = []
+    for scenario, method in groups:
+        pairs = [
+            (row, by_key[(scenario, reference, episode, seed)])
+            for (s, m, episode, seed), row in by_key.items()
+            if (s, m) == (scenario, method) and (scenario, reference, episode, seed) in by_key
+        ]
+        if pairs:
+            comparisons.append(
+                Comparison(
+                    scenario,
+                    method,
+                    reference,
+                    _paired(pairs, "collision"),
+                    _paired(pairs, "success"),
+                )
+            )
+    return comparisons

@@ -1,45 +1,180 @@
-"""The summary table of a run (one row per scenario x method) and its plots (matplotlib Agg)."""
+"""The report of a run: summary table, paired tests against qgdm-g, the published highway
+numbers side by side, as text, Markdown (``summary.md``) and CSV (``summary.csv``), and the
+CR / SR bar charts (``cr_sr.png``, matplotlib Agg)."""
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 
 import msgspec
 
-from qgdm_service.evaluation.metrics import Summary, summarise
+from qgdm_service.evaluation.metrics import (
+    REFERENCE_METHOD,
+    Comparison,
+    Summary,
+    compare,
+    summarise,
+)
+from qgdm_service.evaluation.published import PUBLISHED_HIGHWAY, SOURCE
 from qgdm_service.evaluation.store import ResultsStore
 
-SUMMARY_FILE = "summary.json"
+MARKDOWN_FILE = "summary.md"
+CSV_FILE = "summary.csv"
 PLOT_FILE = "cr_sr.png"
+HIGHWAY = "highway"
 
-_COLUMNS = (
-    ("scenario", 13), ("method", 9), ("N", 5), ("n_col", 5), ("CR [95% CI]", 20),
-    ("SR [95% CI]", 20), ("stuck", 5), ("tmout", 5), ("HD m", 6), ("v m/s", 6), ("a m/s2", 7),
-    ("t s", 6), ("CLL%", 5), ("CLR%", 5), ("KL%", 5), ("EU-ep%", 6), ("ms/dec", 6),
-)  # fmt: skip
+Table = tuple[list[str], list[list[str]]]
+"""A header and its rows of cells."""
+
+_SUMMARY_HEADER = [
+    "scenario", "method", "N", "n_col", "CR % [95% CI]", "SR % [95% CI]", "stuck", "tmout",
+    "HD m", "v m/s", "a m/s2", "t s", "CLL%", "CLR%", "KL%", "dilemma%", "EU-ep%", "ms/dec",
+]  # fmt: skip
 
 
 def _rate(value: float, ci: tuple[float, float]) -> str:
-    return f"{100 * value:5.1f} [{100 * ci[0]:4.1f},{100 * ci[1]:5.1f}]"
+    return f"{100 * value:.1f} [{100 * ci[0]:.1f}, {100 * ci[1]:.1f}]"
 
 
-def _row(s: Summary) -> list[str]:
-    headway = "-" if s.headway is None else f"{s.headway:.1f}"
-    return [
-        s.scenario, s.method, str(s.episodes), str(s.n_col), _rate(s.cr, s.cr_ci),
-        _rate(s.sr, s.sr_ci), str(s.stuck), str(s.timeout), headway, f"{s.speed:.2f}",
-        f"{s.accel:+.3f}", f"{s.duration:.1f}", f"{100 * s.cll:.1f}", f"{100 * s.clr:.1f}",
-        f"{100 * s.kl:.1f}", f"{100 * s.eu_episodes:.0f}", f"{s.decision_ms:.2f}",
+def _optional(value: float | None, digits: int) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def _ordered(summaries: list[Summary]) -> list[Summary]:
+    return sorted(summaries, key=lambda s: (s.scenario, s.method))
+
+
+def summary_table(summaries: list[Summary]) -> Table:
+    """One row per scenario x method: rates with Wilson intervals and the paper's metrics."""
+    rows = [
+        [
+            s.scenario,
+            s.method,
+            str(s.episodes),
+            str(s.n_col),
+            _rate(s.cr, s.cr_ci),
+            _rate(s.sr, s.sr_ci),
+            str(s.stuck),
+            str(s.timeout),
+            _optional(s.headway, 1),
+            f"{s.speed:.2f}",
+            f"{s.accel:+.3f}",
+            f"{s.duration:.1f}",
+            f"{100 * s.cll:.1f}",
+            f"{100 * s.clr:.1f}",
+            f"{100 * s.kl:.1f}",
+            f"{100 * s.eu_decisions:.1f}",
+            f"{100 * s.eu_episodes:.0f}",
+            f"{s.decision_ms:.2f}",
+        ]
+        for s in _ordered(summaries)
+    ]
+    return list(_SUMMARY_HEADER), rows
+
+
+def paired_table(comparisons: list[Comparison]) -> Table:
+    """Exact McNemar tests against the reference: discordant pairs (method only / ref only)."""
+    header = ["scenario", "method", "vs", "pairs", "col method/ref", "col p",
+              "succ method/ref", "succ p"]  # fmt: skip
+    rows = [
+        [
+            c.scenario,
+            c.method,
+            c.reference,
+            str(c.collision.pairs),
+            f"{c.collision.method_only}/{c.collision.reference_only}",
+            f"{c.collision.p_value:.3g}",
+            f"{c.success.method_only}/{c.success.reference_only}",
+            f"{c.success.p_value:.3g}",
+        ]
+        for c in comparisons
+    ]
+    return header, rows
+
+
+def published_table(summaries: list[Summary]) -> Table | None:
+    """Our highway rows next to the paper's (``ours | paper``); None without highway rows."""
+    ours = {s.method: s for s in summaries if s.scenario == HIGHWAY}
+    if not ours:
+        return None
+    header = ["method", "N", "n_col", "HD m", "v m/s", "a m/s2", "t s", "CLL%", "CLR%", "KL%"]
+    rows = []
+    for method, s in sorted(ours.items()):
+        mine = [
+            str(s.n_col), _optional(s.headway, 2), f"{s.speed:.2f}", f"{s.accel:+.3f}",
+            f"{s.duration:.1f}", f"{100 * s.cll:.2f}", f"{100 * s.clr:.2f}", f"{100 * s.kl:.2f}",
+        ]  # fmt: skip
+        paper = PUBLISHED_HIGHWAY.get(method)
+        theirs = [str(v) for v in msgspec.structs.astuple(paper)] if paper else ["-"] * len(mine)
+        cells = [f"{m} | {t}" for m, t in zip(mine, theirs, strict=True)]
+        rows.append([method, str(s.episodes), *cells])
+    return header, rows
+
+
+def as_text(table: Table) -> str:
+    """Fixed-width, right-aligned columns."""
+    header, rows = table
+    widths = [max(len(cell) for cell in column) for column in zip(header, *rows, strict=True)]
+    lines = [header, *rows]
+    return "\n".join(
+        "  ".join(c.rjust(w) for c, w in zip(line, widths, strict=True)) for line in lines
+    )
+
+
+def as_markdown(table: Table) -> str:
+    """A GitHub-flavoured Markdown table (``|`` inside cells escaped)."""
+    header, rows = table
+
+    def line(cells: list[str]) -> str:
+        return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
+
+    return "\n".join([line(header), "|" + "---|" * len(header), *map(line, rows)])
+
+
+def _sections(summaries: list[Summary], comparisons: list[Comparison]) -> list[tuple[str, Table]]:
+    sections = [("Summary per scenario and method (95 % Wilson intervals)",
+                 summary_table(summaries))]  # fmt: skip
+    if comparisons:
+        sections.append(
+            (
+                f"Paired against {REFERENCE_METHOD} on the same seeds (exact McNemar, two-sided)",
+                paired_table(comparisons),
+            )
+        )
+    published = published_table(summaries)
+    if published is not None:
+        sections.append((f"Highway: ours | published ({SOURCE})", published))
+    return sections
+
+
+def write_csv(summaries: list[Summary], comparisons: list[Comparison], path: Path) -> None:
+    """One row per scenario x method: every summary metric and the paired tests."""
+    by_group = {(c.scenario, c.method): c for c in comparisons}
+    header = [
+        "scenario", "method", "episodes", "n_col", "cr", "cr_low", "cr_high", "sr", "sr_low",
+        "sr_high", "stuck", "timeout", "headway", "speed", "accel", "duration", "decisions",
+        "cll", "clr", "kl", "dilemma_share", "eu_episodes", "fallbacks", "decision_ms",
+        "reference", "pairs", "col_method_only", "col_reference_only", "col_p",
+        "succ_method_only", "succ_reference_only", "succ_p",
     ]  # fmt: skip
-
-
-def format_table(summaries: list[Summary]) -> str:
-    """The summaries as a fixed-width text table, one row per scenario x method."""
-    lines = ["  ".join(name.rjust(width) for name, width in _COLUMNS)]
-    for summary in sorted(summaries, key=lambda s: (s.scenario, s.method)):
-        cells = _row(summary)
-        lines.append("  ".join(c.rjust(w) for c, (_, w) in zip(cells, _COLUMNS, strict=True)))
-    return "\n".join(lines)
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle, lineterminator="\n")
+        writer.writerow(header)
+        for s in _ordered(summaries):
+            c = by_group.get((s.scenario, s.method))
+            paired = (
+                [c.reference, c.collision.pairs, c.collision.method_only,
+                 c.collision.reference_only, c.collision.p_value, c.success.method_only,
+                 c.success.reference_only, c.success.p_value]
+                if c else [""] * 8
+            )  # fmt: skip
+            writer.writerow([
+                s.scenario, s.method, s.episodes, s.n_col, s.cr, *s.cr_ci, s.sr, *s.sr_ci,
+                s.stuck, s.timeout, "" if s.headway is None else s.headway, s.speed, s.accel,
+                s.duration, s.decisions, s.cll, s.clr, s.kl, s.eu_decisions, s.eu_episodes,
+                s.fallbacks, s.decision_ms, *paired,
+            ])  # fmt: skip
 
 
 def plot(summaries: list[Summary], path: Path) -> None:
@@ -77,12 +212,18 @@ def plot(summaries: list[Summary], path: Path) -> None:
 
 
 def report(run_dir: str | Path, plots: bool = True) -> tuple[str, list[Summary]]:
-    """Summarise a run directory: the table text; writes summary.json (and the plot)."""
+    """Summarise a run directory: the report text; writes summary.md, summary.csv (and plot)."""
     store = ResultsStore(run_dir)
-    summaries = summarise(store.records())
+    records = store.records()
+    summaries = summarise(records)
     if not summaries:
         raise FileNotFoundError(f"no episodes stored in {store.path}")
-    (store.run_dir / SUMMARY_FILE).write_bytes(msgspec.json.format(msgspec.json.encode(summaries)))
+    comparisons = compare(records)
+    sections = _sections(summaries, comparisons)
+    text = "\n\n".join(f"{title}\n{as_text(table)}" for title, table in sections)
+    markdown = "\n\n".join(f"## {title}\n\n{as_markdown(table)}" for title, table in sections)
+    (store.run_dir / MARKDOWN_FILE).write_text(f"# Results of {store.run_dir.name}\n\n{markdown}\n")
+    write_csv(summaries, comparisons, store.run_dir / CSV_FILE)
     if plots:
         plot(summaries, store.run_dir / PLOT_FILE)
-    return format_table(summaries), summaries
+    return text, summaries

@@ -1,23 +1,35 @@
 """Episode outcomes and the resumable run, on real highway-env episodes."""
 
-import json
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 
 from clients.cli import main
 from clients.highway.runner import STUCK_TIME, EpisodeError, RunSettings, run, run_episode
 from clients.highway.scenarios import make_scenario
+from clients.highway.vehicles import RandomIV
 from qgdm_service.evaluation.store import ResultsStore
 from qgdm_service.world.schema import DecisionMsg
 
+ROOT = Path(__file__).resolve().parents[2]
+WALL_COLUMNS = ("decision_ms", "decision_p50_ms", "decision_p99_ms", "wall_s")
 
-def _fixed(maneuver, target_speed, target_lane):
+
+def _fixed(maneuver, target_speed, target_lane, target_accel=None):
     """A policy that always asks for the same maneuver (to force an outcome)."""
+    if target_accel is None:
+        target_accel = -3.0 if maneuver == "decelerate" else 0.0
 
     def decide(state):
         return DecisionMsg(
             request_id=state.request_id, ego_id=state.ego_id, maneuver=maneuver,
-            target_accel=-3.0 if maneuver == "decelerate" else 0.0, target_speed=target_speed,
+            target_accel=target_accel, target_speed=target_speed,
             target_lane=target_lane, method=state.method, step="fixed", players=[state.ego_id],
             elapsed_us=0.0,
         )  # fmt: skip
@@ -33,7 +45,26 @@ def test_driving_into_the_end_of_the_acceleration_lane_is_a_collision():
     assert record.decisions == record.steps["fixed"] > 0
 
 
-def test_a_standing_ego_is_stuck():
+@pytest.mark.parametrize(
+    ("scenario", "full_throttle", "seeds"),
+    [
+        ("roundabout-2p", _fixed("accelerate", 12.0, -1, 3.0), range(3)),
+        ("merge-2p", _fixed("merge", 20.0, 0, 3.0), range(7, 10)),
+    ],
+)
+def test_an_ego_that_always_accelerates_into_the_iv_collides_with_it(scenario, full_throttle,
+                                                                     seeds):  # fmt: skip
+    env = make_scenario(scenario)
+    crashes = 0
+    for seed in seeds:
+        record = run_episode(env, full_throttle, scenario, "fixed", seed, seed)
+        iv_hit = any(v.crashed for v in env.road.vehicles if isinstance(v, RandomIV))
+        assert (record.outcome == "collision") == env.ego.crashed == iv_hit
+        crashes += record.collision
+    assert crashes >= 1  # the IV is aimed at the conflict point: full throttle meets it
+
+
+def test_an_ego_that_stops_and_never_merges_is_stuck():
     env = make_scenario("merge-2p")
     record = run_episode(env, _fixed("decelerate", 0.0, -1), "merge-2p", "fixed", 0, seed=0)
     assert record.outcome == "stuck" and not env.ego.crashed
@@ -52,12 +83,20 @@ def test_a_merging_ego_switches_to_idm_and_can_succeed():
     assert "success" in outcomes
 
 
-def _run(out, episodes, workers=1):
+def _run(out, episodes, workers=1, seed=3):
     return main([
         "run", "--scenario", "merge-2p,roundabout-2p", "--method", "qgdm-g,idm",
-        "--episodes", str(episodes), "--seed", "3", "--workers", str(workers),
+        "--episodes", str(episodes), "--seed", str(seed), "--workers", str(workers),
         "--in-process", "--out", str(out),
     ])  # fmt: skip
+
+
+def _csv_rows(run, drop=WALL_COLUMNS):
+    """The stored rows (without the wall-clock columns), keyed by episode."""
+    with ResultsStore(run).path.open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    key = ("scenario", "method", "episode")
+    return {tuple(r[k] for k in key): {k: r[k] for k in r if k not in drop} for r in rows}
 
 
 def test_a_tiny_run_writes_the_store_resumes_and_reports(tmp_path, capsys):
@@ -65,27 +104,62 @@ def test_a_tiny_run_writes_the_store_resumes_and_reports(tmp_path, capsys):
     assert _run(out, 2) == 0
     store = ResultsStore(out)
     first = store.path.read_text().splitlines()
-    assert len(first) == 8
-    assert {json.loads(line)["seed"] for line in first} == {3, 4}
+    assert len(first) == 1 + 8  # the header, one row per episode
+    assert {r.seed for r in store.records()} == {3, 4}
     assert _run(out, 3) == 0
     lines = store.path.read_text().splitlines()
-    assert lines[:8] == first and len(lines) == 12
+    assert lines[:9] == first and len(lines) == 13
     assert len(store.done()) == 12
+    err = capsys.readouterr().err
+    assert "merge-2p / idm  1/1" in err and "done in" in err  # a progress line per group
     assert "0 episode(s) to play" in (_run(out, 3), capsys.readouterr().err)[1]
     assert main(["report", str(out)]) == 0
     table = capsys.readouterr().out
-    assert "roundabout-2p" in table and "qgdm-g" in table and "SR [95% CI]" in table
-    assert (out / "summary.json").exists() and (out / "cr_sr.png").stat().st_size > 0
+    assert "roundabout-2p" in table and "qgdm-g" in table and "SR % [95% CI]" in table
+    assert "McNemar" in table
+    for name in ("summary.md", "summary.csv", "cr_sr.png"):
+        assert (out / name).stat().st_size > 0
 
 
-def test_parallel_workers_match_a_serial_run(tmp_path):
+def test_the_same_seed_gives_identical_rows_with_any_number_of_workers(tmp_path):
     assert _run(tmp_path / "serial", 2) == 0
     assert _run(tmp_path / "parallel", 2, workers=2) == 0
+    assert _run(tmp_path / "other", 2, seed=4) == 0
+    serial = _csv_rows(tmp_path / "serial")
+    assert len(serial) == 8 and serial == _csv_rows(tmp_path / "parallel")
+    shifted = {
+        k: {**v, "seed": str(int(v["seed"]) - 1)} for k, v in _csv_rows(tmp_path / "other").items()
+    }
+    assert serial != shifted
 
-    def outcomes(run):
-        return {r.key(): (r.outcome, r.duration, r.decisions) for r in ResultsStore(run).records()}
 
-    assert outcomes(tmp_path / "serial") == outcomes(tmp_path / "parallel")
+def test_a_killed_run_resumes_and_stores_every_episode_exactly_once(tmp_path):
+    out = tmp_path / "run"
+    args = ["run", "--scenario", "merge-2p", "--method", "qgdm-g,idm", "--episodes", "10",
+            "--seed", "0", "--in-process", "--out", str(out)]  # fmt: skip
+    path = ResultsStore(out).path
+    runner = subprocess.Popen([sys.executable, "-m", "clients.cli", *args], cwd=ROOT,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and runner.poll() is None:
+            if path.exists() and path.read_text().count("\n") >= 1 + 4:
+                break
+            time.sleep(0.02)
+        assert runner.poll() is None, "the run ended before it could be killed"
+        os.kill(runner.pid, signal.SIGKILL)
+    finally:
+        runner.kill()
+        runner.wait()
+    stored = len(ResultsStore(out).records())
+    assert 4 <= stored < 20
+    with path.open("ab") as handle:  # what a kill inside a write leaves: half a line
+        handle.write(path.read_bytes().splitlines(keepends=True)[-1][:25])
+    assert main(args) == 0
+    with path.open(newline="") as handle:
+        keys = [(r["method"], int(r["episode"])) for r in csv.DictReader(handle)]
+    expected = {(m, e) for m in ("qgdm-g", "idm") for e in range(10)}
+    assert len(keys) == 20 and set(keys) == expected
 
 
 @pytest.mark.parametrize(

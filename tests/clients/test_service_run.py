@@ -1,11 +1,37 @@
-"""qgdm-bench against a real ``qgdm serve`` on 127.0.0.1: same records as in-process."""
+"""qgdm-bench against a real ``qgdm serve`` on 127.0.0.1: every scenario, same records as
+in-process, a replica started for the run (``--serve``, or when none answers)."""
 
+import socket
+import subprocess
+import sys
+import uuid
 from pathlib import Path
 
+import pytest
+
 from clients.cli import main
+from clients.highway.scenarios import SCENARIOS
+from qgdm_service.evaluation.metrics import OUTCOMES
 from qgdm_service.evaluation.store import ResultsStore
+from qgdm_service.service.transport import DEFAULT_ENDPOINT
 
 ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_every_scenario_plays_through_the_service(tmp_path, served):
+    endpoint, namespace = served
+    args = ["run", "--scenario", "all", "--method", "qgdm-g", "--episodes", "2", "--seed", "40",
+            "--connect", endpoint, "--namespace", namespace, "--timeout", "2",
+            "--out", str(tmp_path)]  # fmt: skip
+    assert main(args) == 0
+    records = ResultsStore(tmp_path).records()
+    assert sorted((r.scenario, r.episode) for r in records) == sorted(
+        (scenario, e) for scenario in SCENARIOS for e in range(2)
+    )
+    for r in records:
+        assert r.outcome in OUTCOMES and r.decisions > 0 and r.fallbacks == 0
+        assert 0 < r.decision_p50_ms <= r.decision_p99_ms
+        assert sum(r.steps.values()) == r.decisions
 
 
 def test_a_run_through_the_service_matches_the_in_process_run(tmp_path, served):
@@ -35,3 +61,43 @@ def test_serve_starts_a_replica_for_the_run_and_stops_it(tmp_path, capsys):
     records = ResultsStore(tmp_path).records()
     assert len(records) == 2 and all(r.fallbacks == 0 and r.decisions > 0 for r in records)
     assert "started qgdm serve on tcp/127.0.0.1:" in capsys.readouterr().err
+
+
+def test_without_a_running_service_one_is_embedded_and_said_so(tmp_path, capsys):
+    nobody = f"qgdm-test-{uuid.uuid4().hex[:8]}"  # a namespace no replica serves
+    args = ["run", "--scenario", "roundabout-2p", "--method", "qgdm-g", "--episodes", "1",
+            "--namespace", nobody, "--out", str(tmp_path)]  # fmt: skip
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert f"no qgdm serve at {DEFAULT_ENDPOINT} (namespace {nobody})" in err
+    assert "started an embedded one on tcp/127.0.0.1:" in err
+    (record,) = ResultsStore(tmp_path).records()
+    assert record.fallbacks == 0 and record.decisions > 0
+
+
+def _port_free(endpoint: str) -> bool:
+    with socket.socket() as probe:
+        try:
+            probe.bind(("127.0.0.1", int(endpoint.rsplit(":", 1)[1])))
+        except OSError:
+            return False
+    return True
+
+
+@pytest.mark.skipif(not _port_free(DEFAULT_ENDPOINT), reason=f"{DEFAULT_ENDPOINT} is in use")
+def test_a_service_running_at_the_default_endpoint_is_used(tmp_path, capsys):
+    namespace = f"qgdm-test-{uuid.uuid4().hex[:8]}"
+    command = [sys.executable, "-m", "qgdm_service.cli", "serve", "--listen", DEFAULT_ENDPOINT,
+               "--namespace", namespace, "--log-level", "warning"]  # fmt: skip
+    server = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, text=True,
+                              stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        assert "ready" in server.stdout.readline()
+        args = ["run", "--scenario", "merge-2p", "--method", "qgdm-g", "--episodes", "1",
+                "--namespace", namespace, "--out", str(tmp_path)]  # fmt: skip
+        assert main(args) == 0
+        assert f"using qgdm serve at {DEFAULT_ENDPOINT}" in capsys.readouterr().err
+        assert ResultsStore(tmp_path).records()[0].fallbacks == 0
+    finally:
+        server.terminate()
+        server.wait(timeout=10)

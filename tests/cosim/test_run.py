@@ -112,7 +112,7 @@ def test_the_command_line_stores_rows_and_resumes(tmp_path, capsys):
     assert [n["run"] for n in networks] == [0, 1]
     assert re.search(r"roundabout\s+qgdm-g\s+6\s", capsys.readouterr().out)
     assert main(args) == 0  # everything stored: nothing re-run
-    assert len((tmp_path / "episodes.jsonl").read_text().splitlines()) == 6
+    assert len((tmp_path / "episodes.csv").read_text().splitlines()) == 1 + 6  # header + trips
     assert "2 run(s) already stored" in capsys.readouterr().err
 
 

@@ -4,7 +4,13 @@ import math
 
 import pytest
 
-from qgdm_service.evaluation.metrics import EpisodeRecord, summarise, wilson_interval
+from qgdm_service.evaluation.metrics import (
+    EpisodeRecord,
+    compare,
+    exact_mcnemar,
+    summarise,
+    wilson_interval,
+)
 
 
 def test_wilson_interval_matches_the_formula_by_hand():
@@ -56,3 +62,28 @@ def test_summary_rates_means_and_shares():
     assert s.kl == pytest.approx(13 / 16)
     assert s.eu_decisions == 2 / 16 and s.eu_episodes == 0.25
     assert by_method["idm"].episodes == 1 and math.isclose(by_method["idm"].sr, 1.0)
+
+
+def test_exact_mcnemar_against_hand_computed_binomials():
+    # two-sided exact test on the discordant pairs: p = 2 * P(X <= min(b, c)), X ~ Bin(b + c, 1/2)
+    assert exact_mcnemar(1, 6) == pytest.approx(2 * (1 + 7) / 2**7)  # 0.125
+    assert exact_mcnemar(5, 0) == pytest.approx(2 / 2**5)  # 0.0625
+    assert exact_mcnemar(2, 8) == pytest.approx(2 * (1 + 10 + 45) / 2**10)  # 0.109375
+    assert exact_mcnemar(3, 3) == pytest.approx(1.0)
+    assert exact_mcnemar(0, 0) == 1.0
+
+
+def test_compare_pairs_methods_with_qgdm_g_on_the_same_episodes():
+    reference = ["collision", "success", "success", "stuck", "success", "collision"]
+    other = ["success", "collision", "collision", "collision", "success", "collision"]
+    rows = [_record(i, o) for i, o in enumerate(reference)]
+    rows += [_record(i, o, method="cg-ne") for i, o in enumerate(other)]
+    rows.append(_record(9, "collision", method="cg-ne"))  # no qgdm-g partner: not paired
+    (c,) = compare(rows)
+    assert (c.scenario, c.method, c.reference) == ("highway", "cg-ne", "qgdm-g")
+    # collision: cg-ne only in episodes 1, 2, 3; qgdm-g only in episode 0
+    assert (c.collision.pairs, c.collision.method_only, c.collision.reference_only) == (6, 3, 1)
+    assert c.collision.p_value == pytest.approx(2 * (1 + 4) / 2**4)  # 0.625
+    # success: cg-ne only in episode 0; qgdm-g only in episodes 1, 2
+    assert (c.success.method_only, c.success.reference_only) == (1, 2)
+    assert c.success.p_value == pytest.approx(1.0)

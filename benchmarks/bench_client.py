@@ -1,0 +1,203 @@
+"""Benchmark of the highway-env client (qgdm-bench): episodes per second, in-process against
+over Zenoh, and with one against two worker processes.
+
+Part 1, per scenario (method qgdm-g, one process, seeds 0..N-1): the same episodes are played
+with the in-process client and with a :class:`QGDMClient` talking to a ``qgdm serve`` replica
+started for the benchmark (:class:`EmbeddedService`, loopback), in alternating rounds (ABBA) so
+that load drifts hit both paths alike. Reported: episodes/s of each path, the share of wall time
+spent waiting for decisions, and the service's extra wall time. Target: the service path costs
+<= 10 % more wall time than in-process, per scenario. Part 2: the merge and roundabout episodes
+on a pool of one and then two spawned worker processes (in-process decisions; the pool is warmed
+up first, so process start and imports are not timed; two alternating rounds), with the CPU
+the workers got (cores busy = their CPU seconds / wall seconds: below 2 with two workers means
+the machine did not give them two cores). Target: two workers >= 1.7x one.
+``--check`` exits 1 on a MISS.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import platform
+import time
+from collections.abc import Callable, Sequence
+from importlib.metadata import version
+from pathlib import Path
+
+from clients.highway.runner import (
+    RunSettings,
+    Task,
+    init_worker,
+    play_task,
+    run_episode,
+)
+from clients.highway.scenarios import SCENARIOS, make_scenario
+from qgdm_service.evaluation.metrics import EpisodeRecord
+from qgdm_service.service.client import InProcessClient, QGDMClient
+from qgdm_service.service.embedded import EmbeddedService
+
+METHOD = "qgdm-g"
+SERVICE_OVERHEAD = 0.10
+"""The service path may take at most this much more wall time than in-process."""
+SCALE_TARGET = 1.7
+"""Episodes/s with two workers over one worker."""
+POOL_SCENARIOS = ("merge-2p", "merge-3p", "roundabout-2p", "roundabout-3p")
+WALL_FIELDS = ("decision_ms", "decision_p50_ms", "decision_p99_ms", "wall_s")
+
+
+class PathTotals:
+    """Wall time and decision waiting of one decision path, summed over rounds."""
+
+    def __init__(self) -> None:
+        self.wall = 0.0
+        self.waiting = 0.0
+        self.episodes = 0
+        self.decisions = 0
+        self.fallbacks = 0
+        self.rows: dict[tuple, tuple] = {}
+
+    def add(self, records: list[EpisodeRecord], wall: float) -> None:
+        self.wall += wall
+        self.episodes += len(records)
+        for r in records:
+            self.waiting += r.decision_ms * r.decisions / 1e3
+            self.decisions += r.decisions
+            self.fallbacks += r.fallbacks
+            fields = [f for f in r.__struct_fields__ if f not in WALL_FIELDS]
+            self.rows[r.key()] = tuple(getattr(r, f) for f in fields)
+
+    @property
+    def rate(self) -> float:
+        return self.episodes / self.wall if self.wall else 0.0
+
+
+def _play(scenario: str, decide: Callable, episodes: int, env) -> tuple[list, float]:
+    """Play episodes 0..episodes-1 of ``scenario``; their records and the wall time."""
+    started = time.perf_counter()
+    records = [run_episode(env, decide, scenario, METHOD, e, e) for e in range(episodes)]
+    return records, time.perf_counter() - started
+
+
+def compare_paths(
+    scenarios: Sequence[str], episodes: int, highway_episodes: int, rounds: int
+) -> list[tuple[str, PathTotals, PathTotals]]:
+    """Per scenario: totals of the in-process and the service path over ``rounds`` rounds."""
+    results = []
+    with EmbeddedService(replica_id="bench-client") as service, InProcessClient() as local:
+        remote = QGDMClient([service.endpoint], timeout=2.0, namespace=service.namespace)
+        with remote:
+            paths = {"local": local.decide, "service": remote.decide}
+            for scenario in scenarios:
+                env = make_scenario(scenario)
+                count = highway_episodes if scenario == "highway" else episodes
+                _play(scenario, local.decide, 1, env)  # warm caches (circuits, env) first
+                _play(scenario, remote.decide, 1, env)
+                totals = {"local": PathTotals(), "service": PathTotals()}
+                for k in range(rounds):
+                    order = ("local", "service") if k % 2 == 0 else ("service", "local")
+                    for name in order:
+                        totals[name].add(*_play(scenario, paths[name], count, env))
+                results.append((scenario, totals["local"], totals["service"]))
+    return results
+
+
+def _children_cpu_s() -> float:
+    """CPU seconds (user + system) used so far by this process's multiprocessing children."""
+    total = 0.0
+    for child in multiprocessing.active_children():
+        try:
+            fields = Path(f"/proc/{child.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    return total
+
+
+def pool_rates(tasks: list[Task], rounds: int) -> list[tuple[float, float]]:
+    """(episodes/s, cores busy) of ``tasks`` on warmed-up pools of one and of two spawned
+    worker processes, timed in alternating rounds (the idle pool waits on its queue)."""
+    settings = RunSettings(scenarios=POOL_SCENARIOS, methods=(METHOD,), episodes=0)
+    context = multiprocessing.get_context("spawn")
+    pools = [context.Pool(w, initializer=init_worker, initargs=(settings,)) for w in (1, 2)]
+    try:
+        for workers, pool in zip((1, 2), pools, strict=True):
+            warm = [(s, METHOD, 1000 + k) for s in POOL_SCENARIOS for k in range(2 * workers)]
+            pool.map(play_task, warm, chunksize=1)
+        walls, cpus = [0.0, 0.0], [0.0, 0.0]
+        for _ in range(rounds):
+            for k, pool in enumerate(pools):
+                started, cpu = time.perf_counter(), _children_cpu_s()
+                for _record in pool.imap_unordered(play_task, tasks, chunksize=1):
+                    pass
+                walls[k] += time.perf_counter() - started
+                cpus[k] += _children_cpu_s() - cpu
+    finally:
+        for pool in pools:
+            pool.terminate()
+            pool.join()
+    return [(rounds * len(tasks) / wall, cpu / wall) for wall, cpu in zip(walls, cpus, strict=True)]
+
+
+def _verdict(ok: bool) -> str:
+    return "PASS" if ok else "MISS"
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="benchmarks.bench_client", description=__doc__)
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=5,
+        help="episodes per merge / roundabout scenario, path and round",
+    )
+    parser.add_argument(
+        "--highway-episodes", type=int, default=1, help="episodes of highway per path and round"
+    )
+    parser.add_argument("--rounds", type=int, default=4, help="alternating rounds per path")
+    parser.add_argument(
+        "--pool-episodes",
+        type=int,
+        default=10,
+        help="episodes per scenario in the worker comparison",
+    )
+    parser.add_argument(
+        "--scenario", action="append", choices=tuple(SCENARIOS), help="default: every scenario"
+    )
+    parser.add_argument("--check", action="store_true", help="exit 1 on any MISS")
+    args = parser.parse_args(argv)  # fmt: skip
+    started = time.perf_counter()
+    load_before = os.getloadavg()[0]
+    print(f"bench_client: qgdm-bench episodes, method {METHOD}, seeds 0.., 10 Hz / 2 Hz; "
+          f"highway-env {version('highway-env')}, {platform.python_implementation()} "
+          f"{platform.python_version()}, {os.cpu_count()} CPUs")  # fmt: skip
+    print(f"target: service wall time <= {1 + SERVICE_OVERHEAD:.2f}x in-process per scenario; "
+          f"2 workers >= {SCALE_TARGET}x the episodes/s of 1")  # fmt: skip
+    print(
+        f"{'scenario':<14} {'N':>3} {'local ep/s':>10} {'zenoh ep/s':>10} {'local wait':>10} "
+        f"{'zenoh wait':>10} {'ms/dec l':>8} {'ms/dec z':>8} {'wall x':>7} {'same':>5}  result"
+    )
+    missed = 0
+    for scenario, local, remote in compare_paths(
+        args.scenario or tuple(SCENARIOS), args.episodes, args.highway_episodes, args.rounds
+    ):
+        ratio = remote.wall / local.wall
+        ok = ratio <= 1 + SERVICE_OVERHEAD and remote.fallbacks == 0
+        missed += not ok
+        same = "yes" if local.rows == remote.rows else "NO"
+        print(f"{scenario:<14} {local.episodes:>3} {local.rate:>10.2f} {remote.rate:>10.2f} "
+              f"{local.waiting / local.wall:>10.1%} {remote.waiting / remote.wall:>10.1%} "
+              f"{1e3 * local.waiting / local.decisions:>8.2f} "
+              f"{1e3 * remote.waiting / remote.decisions:>8.2f} {ratio:>7.3f} {same:>5}  "
+              f"{_verdict(ok)}")  # fmt: skip
+    tasks = [(s, METHOD, e) for s in POOL_SCENARIOS for e in range(args.pool_episodes)]
+    (one, one_cores), (two, two_cores) = pool_rates(tasks, rounds=2)
+    ok = two >= SCALE_TARGET * one
+    missed += not ok
+    print(f"workers: 2 rounds x {len(tasks)} episodes of {', '.join(POOL_SCENARIOS)}: "
+          f"1 worker {one:.2f} ep/s ({one_cores:.2f} cores busy), 2 workers {two:.2f} ep/s "
+          f"({two_cores:.2f} cores busy), x{two / one:.2f}  {_verdict(ok)}")  # fmt: skip
+    print(f"{missed} row(s) missed the target" if missed else "all rows met the target")
+    print(f"wall {time.perf_counter() - started:.0f} s; load average (1 min) before / after: "
+          f"{load_before:.2f} / {os.getloadavg()[0]:.2f}")  # fmt: skip
+    return 1 if args.check and missed else 0
