@@ -71,7 +71,7 @@ def idm(game: ScenarioGame, params: Params) -> Choice:
 def mobil(game: ScenarioGame, params: Params, lane_count: int) -> Choice:
     """MOBIL lane choice (merge: into lane 0 only) with IDM longitudinal control."""
     f = game.frame
-    ego_lane = int(f.lane[0])
+    ego_lane = int(f.table[5][0])
     if game.scenario == "roundabout":
         return idm(game, params)
     model = resolved_idm(params, game.desired_speed)
@@ -107,7 +107,7 @@ def _incentive(
         if after < -params.mobil_b_safe:
             return None, new_own
         gain += params.mobil_politeness * (after - before)
-    old_follower = follower(f, 0, int(f.lane[0]))
+    old_follower = follower(f, 0, int(f.table[5][0]))
     if old_follower is not None:
         before = follow_accel(f, old_follower, 0, model)
         after = follow_accel(f, old_follower, old_leader, model)

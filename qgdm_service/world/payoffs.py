@@ -13,8 +13,10 @@ The formulas are written out in docs/payoffs.md.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -42,13 +44,14 @@ class Resources:
 
 
 @lru_cache(maxsize=256)
-def _layout(shape: tuple[int, ...], count: int) -> tuple[np.ndarray, ...]:
+def _layout(shape: tuple[int, ...], count: int) -> tuple[Any, ...]:
     """Rows of a game of ``shape`` among ``count`` frame vehicles (players first).
 
     Returns each row's frame vehicle (``offset_i + a`` is player i's trajectory under its
     action ``a``, then one row per other vehicle), each player row's owner, each profile's
-    row per player ``(P, n)`` (profiles in C order), and for players j, i and each profile
-    the flat index of the pair (row of j, row of i) in a ``(rows, m)`` array, ``(n, P, n)``.
+    row per player ``(P, n)`` (profiles in C order), for players j, i and each profile
+    the flat index of the pair (row of j, row of i) in a ``(rows, m)`` array, ``(n, P, n)``,
+    and ``source`` and ``owner`` as Python lists.
     """
     n = len(shape)
     owner = np.repeat(np.arange(n), shape)
@@ -58,17 +61,22 @@ def _layout(shape: tuple[int, ...], count: int) -> tuple[np.ndarray, ...]:
     pairs = rows.T[:, :, None] * len(owner) + rows[None, :, :]  # (n_j, P, n_i)
     for array in (source, owner, rows, pairs):
         array.setflags(write=False)
-    return source, owner, rows, pairs
+    return source, owner, rows, pairs, source.tolist(), owner.tolist()
 
 
 @lru_cache(maxsize=64)
-def _times(horizon: float, steps: int, lane_change_time: float) -> tuple[np.ndarray, np.ndarray]:
-    """Sample times ``0..horizon`` and the share of a lane change done at each."""
+def _times(horizon: float, steps: int, lane_change_time: float) -> tuple[np.ndarray, ...]:
+    """Sample times ``0..horizon`` and the share of a lane change done at each, as columns
+    ``(K+1, 1)``; then the time spent in each phase of a lane change (entry, the rest)."""
     t = np.linspace(0.0, horizon, steps + 1)
     share = np.minimum(t / lane_change_time, 1.0)
-    t.setflags(write=False)
-    share.setflags(write=False)
-    return t, share
+    switch = 0.5 * lane_change_time
+    times = tuple(
+        a[:, None] for a in (t, share, np.minimum(t, switch), np.maximum(t - switch, 0.0))
+    )
+    for array in times:
+        array.setflags(write=False)
+    return times
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -83,30 +91,43 @@ class _Rows:
 def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
     """Predict one trajectory per player action and per other vehicle; score them."""
     f = game.frame
-    source, owner, rows, pairs = _layout(tuple(map(len, game.actions)), len(f.ids))
-    m = len(owner)
-    count = len(source)
+    layout = _layout(tuple(map(len, game.actions)), len(f.ids))
+    source, _owner, rows, pairs, source_list, owner_list = layout
+    m = len(owner_list)
+    count = len(source_list)
     flat = [a for player in game.actions for a in player]
-    x0, y0, v0, length, width, lane = f.columns[:, source]
+    columns = f.columns[:, source]
+    x0, y0, v0, length, _width, lane = columns
+    # Per row, in Python floats (one numpy call for all): accelerations, lateral moves, ...
+    speed = f.table[2]
+    start_speed = [speed[k] for k in source_list]
     # Traffic (everyone not playing) follows its leader: IDM acceleration from now on.
     others = traffic_accels(f, len(game.actions), resolved_idm(params, game.desired_speed))
-    accel = np.concatenate(([a.accel for a in flat], others))
-    lateral = np.array([a.lane_shift * f.lane_width for a in flat] + [0.0] * (count - m))
-    t, share = _times(params.horizon, params.steps, params.lane_change_time)
+    accels = [a.accel for a in flat] + others
+    lateral = [a.lane_shift * f.lane_width for a in flat] + [0.0] * (count - m)
+    t, share, entry_time, rest_time = _times(params.horizon, params.steps, params.lane_change_time)
     # Time first, (K+1, R): reductions over time run along the fast axis.
     if any(a.entry_accel is not None for a in flat):
         # Two phases: the entry acceleration until half the lane change, then ``accel``.
-        entry = np.array([a.accel if a.entry_accel is None else a.entry_accel for a in flat])
-        entry = np.concatenate((entry, others))
-        switch = 0.5 * params.lane_change_time
-        x, v = _advance(x0, v0, entry, np.minimum(t, switch)[:, None])
-        x, v = _advance(x, v, accel, np.maximum(t - switch, 0.0)[:, None])
+        entry = [a.accel if a.entry_accel is None else a.entry_accel for a in flat] + others
+        table = np.array(
+            [accels, lateral, _halves(accels), _floors(accels), entry, _halves(entry),
+             _stop_times(start_speed, entry)]
+        )  # fmt: skip
+        accel, lateral_move, half_accel, floor = table[:4]
+        x, v = _advance(x0, v0, table[4], table[5], table[6], entry_time)
+        stop = np.where(accel < 0.0, v / floor, np.inf)
+        x, v = _advance(x, v, accel, half_accel, stop, rest_time)
     else:
-        x, v = _advance(x0, v0, accel, t[:, None])
-    y = y0 + share[:, None] * lateral
+        table = np.array([accels, lateral, _halves(accels), _stop_times(start_speed, accels)])
+        accel, lateral_move, half_accel, stop = table
+        x, v = _advance(x0, v0, accel, half_accel, stop, t)
+    y = y0 + share * lateral_move
     if game.scenario == "roundabout":  # an approach-road vehicle is on the ring past x = 0
         y[(lane < 0.0) & (x + 0.5 * length >= 0.0)] = 0.0
-    safety = _pair_safety(x, y, v, length, width, m, params)  # (R, m)
+    # Half the summed lengths and widths of each (row, player row) pair, (2, R, m).
+    half = 0.5 * (columns[3:5, :, None] + columns[3:5, None, :m])
+    safety = _pair_safety(x, y, v, half, m, params)  # (R, m)
     # Player i's safety in a profile: worst of its row against traffic and the others' rows
     # (a row against itself scores 1; rows of one player never meet in a profile).
     between = safety.take(pairs).min(axis=0)
@@ -127,7 +148,7 @@ def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
     apriori = game.apriori_lanes
     terms = []
     for i, action, speed, moved, lane_now in zip(
-        owner.tolist(), flat, mean_speed, progress, lanes, strict=True
+        owner_list, flat, mean_speed, progress, lanes, strict=True
     ):
         own_accel = action.accel
         comfort = (
@@ -151,45 +172,67 @@ def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
     return _Rows(between, rows, terms)
 
 
+def _halves(accels: list[float]) -> list[float]:
+    """Half of each acceleration (the ``a / 2`` of ``x0 + t (v0 + a t / 2)``)."""
+    return [0.5 * a for a in accels]
+
+
+def _floors(accels: list[float]) -> list[float]:
+    """The braking rate each stopping time divides by (never 0)."""
+    return [max(-a, 1e-12) for a in accels]
+
+
+def _stop_times(speeds: list[float], accels: list[float]) -> list[float]:
+    """When each row, braking from ``speeds`` with ``accels``, stops (inf: never)."""
+    return [
+        v / max(-a, 1e-12) if a < 0.0 else math.inf for v, a in zip(speeds, accels, strict=True)
+    ]
+
+
 def _advance(
-    x0: np.ndarray, v0: np.ndarray, accel: np.ndarray, t: np.ndarray
+    x0: np.ndarray,
+    v0: np.ndarray,
+    accel: np.ndarray,
+    half_accel: np.ndarray,
+    stop: np.ndarray,
+    t: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Position and speed after holding ``accel`` for ``t`` from ``(x0, v0)`` (speed >= 0)."""
-    t_stop = np.where(accel < 0.0, v0 / np.maximum(-accel, 1e-12), np.inf)  # braking to 0
-    te = np.minimum(t, t_stop)  # time spent moving
-    return x0 + te * (v0 + 0.5 * accel * te), np.maximum(v0 + accel * te, 0.0)
+    """Position and speed after holding ``accel`` for ``t`` from ``(x0, v0)`` (speed >= 0);
+    ``half_accel`` is ``accel / 2``, ``stop`` the time each row would stop braking."""
+    te = np.minimum(t, stop)  # time spent moving
+    return x0 + te * (v0 + half_accel * te), np.maximum(v0 + accel * te, 0.0)
 
 
 def _pair_safety(
     x: np.ndarray,
     y: np.ndarray,
     v: np.ndarray,
-    length: np.ndarray,
-    width: np.ndarray,
+    half: np.ndarray,
     m: int,
     params: Params,
 ) -> np.ndarray:
     """Worst pair score over the horizon of every row against each player row ``(R, m)``.
 
-    Vehicles not overlapping laterally score 1, and so does a row against itself.
+    ``half``: half the summed lengths and widths of each pair. Vehicles not overlapping
+    laterally score 1, and so does a row against itself.
     """
     dx = x[:, :, None] - x[:, None, :m]  # (K+1, R, m): row j ahead of player row i if > 0
-    dy = np.abs(y[:, :, None] - y[:, None, :m])
-    overlap = dy < 0.5 * np.add.outer(width, width[:m])
+    overlap = np.abs(y[:, :, None] - y[:, None, :m]) < half[1]
     later = dx[1:]
-    gap = np.maximum(np.abs(later) - 0.5 * np.add.outer(length, length[:m]), 0.0)
+    gap = np.maximum(np.abs(later) - half[0], 0.0)
     # Passing through each other between two samples is a collision too.
     gap[(later * dx[:-1] < 0.0) & overlap[:-1]] = 0.0
     v_j = v[1:, :, None]
     v_i = v[1:, None, :m]
     closing = np.maximum((v_i - v_j) * np.sign(later), 0.0)  # > 0: they approach each other
     # The headway is the rear vehicle's: pulling away from a stopped follower costs nothing.
-    required = params.safe_headway * np.where(later > 0.0, v_i, v_j)
-    required += max(params.safe_gap, MIN_SAFE_GAP)
-    required += params.ttc_ref * closing
-    score = np.where(overlap[1:], -np.expm1(-gap / required), 1.0).min(axis=0)
-    score[np.arange(m), np.arange(m)] = 1.0
-    return score
+    # ``-required``, so that the score is ``-expm1(gap / -required)`` with one negation less.
+    negative = np.where(later > 0.0, v_i, v_j) * -params.safe_headway
+    negative -= max(params.safe_gap, MIN_SAFE_GAP)
+    negative -= params.ttc_ref * closing
+    worst = np.where(overlap[1:], np.expm1(gap / negative), -1.0).max(axis=0)
+    worst.reshape(-1)[: m * m : m + 1] = -1.0  # each player row against itself
+    return np.negative(worst, out=worst)
 
 
 def resources(game: ScenarioGame, params: Params) -> Resources:

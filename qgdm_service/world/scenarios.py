@@ -26,6 +26,7 @@ approach-road vehicle (lane -1) is on the ring (``y = 0``) once its front passes
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
@@ -231,16 +232,36 @@ class Frame:
     """The vehicles that matter, players first, as arrays in one common frame."""
 
     ids: tuple[str, ...]
-    x: np.ndarray
-    y: np.ndarray
-    v: np.ndarray
-    length: np.ndarray
-    width: np.ndarray
-    lane: np.ndarray
-    """Lane index per vehicle (as floats)."""
     columns: np.ndarray
-    """``x, y, v, length, width, lane`` stacked, shape ``(6, N)`` (the fields are its rows)."""
+    """``x, y, v, length, width, lane`` stacked, shape ``(6, N)``."""
     lane_width: float
+    table: list[list[float]]
+    """``columns`` as Python lists: scalar look-ups (leaders, IDM) without numpy calls."""
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.columns[0]
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.columns[1]
+
+    @property
+    def v(self) -> np.ndarray:
+        return self.columns[2]
+
+    @property
+    def length(self) -> np.ndarray:
+        return self.columns[3]
+
+    @property
+    def width(self) -> np.ndarray:
+        return self.columns[4]
+
+    @property
+    def lane(self) -> np.ndarray:
+        """Lane index per vehicle (as floats)."""
+        return self.columns[5]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -287,77 +308,86 @@ def build_game(state: WorldState, params: Params, keep_speed: bool = False) -> S
     width = road.lane_width
     scenario = state.scenario
     cap = DEFAULT_PLAYERS[scenario] if params.players is None else params.players
-    raw = np.array(
-        [
+    # Python floats: a dozen vehicles cost less in plain loops than in numpy calls.
+    s, d, speed, length, width_of, lane, cd = zip(
+        *[
             (v.s, v.d, v.speed, v.length, v.width, v.lane,
              math.nan if v.conflict_distance is None else v.conflict_distance)
             for v in vehicles
-        ]
+        ],
+        strict=True,
     )  # fmt: skip
-    s, d, speed, length, _width, lane, cd = raw.T
+    count = len(vehicles)
+    window = params.window
     entry = None
     urgency = 0.0
-    reach = 2.0 * params.window + 20.0
+    reach = 2.0 * window + 20.0
     if scenario == "roundabout":
-        x = -(cd + 0.5 * length)
-        y = np.where(lane < 0.0, -width, lane * width)
-        known = ~np.isnan(cd)
+        x = [-(c + 0.5 * size) for c, size in zip(cd, length, strict=True)]
+        y = [-width if k < 0.0 else k * width for k in lane]
         if ego.conflict_distance is None or ego.lane >= 0:
             # Inside the ring (or no entry): no common frame, nobody to play against.
             x[ego_index] = 0.0
-            nearby = np.zeros(len(vehicles), bool)
-            candidates = nearby.copy()
+            nearby = candidates = []
         else:
-            nearby = known & (np.abs(x - x[ego_index]) <= reach)
+            x_ego = x[ego_index]
+            nearby = [i for i in range(count) if abs(x[i] - x_ego) <= reach]  # NaN: unknown
             entry = max(ego.conflict_distance, 0.0)
-            candidates = known & (lane >= 0.0) & (cd >= -length) & (cd <= params.window)
+            candidates = [
+                i for i in range(count) if lane[i] >= 0.0 and -length[i] <= cd[i] <= window
+            ]
             waited = params.waited
             if waited is not None:
                 urgency = min(waited / params.urgency_wait, 1.0)
             else:  # proxy: slow and close to the entry point means waiting
                 close = max(1.0 - entry / (0.3 * params.urgency_distance), 0.0)
                 urgency = close * max(1.0 - ego.speed / desired, 0.0)
-        key = np.maximum(cd, 0.0) / np.maximum(speed, 1.0)
+        key = {i: max(cd[i], 0.0) / max(speed[i], 1.0) for i in candidates}
     else:
-        x = s
-        y = lane * width + d
-        dx = x - x[ego_index]
-        nearby = np.abs(dx) <= reach
+        x = list(s)
+        y = [k * width + offset for k, offset in zip(lane, d, strict=True)]
+        x_ego = x[ego_index]
+        dx = [xi - x_ego for xi in x]
+        nearby = [i for i in range(count) if abs(dx[i]) <= reach]
         if scenario == "merge":
-            later = dx + (speed - speed[ego_index]) * params.horizon
-            key = np.where(dx * later <= 0.0, 0.0, np.minimum(np.abs(dx), np.abs(later)))
             target = 0 if ego.lane < 0 else ego.lane  # after the merge: its own lane
-            candidates = (lane == target) & (key <= params.window)
+            v_ego, horizon = speed[ego_index], params.horizon
+            key = {}
+            for i in range(count):
+                if lane[i] == target:
+                    ahead = dx[i]
+                    later = ahead + (speed[i] - v_ego) * horizon
+                    key[i] = 0.0 if ahead * later <= 0.0 else min(abs(ahead), abs(later))
+            candidates = [i for i, k in key.items() if k <= window]
             end = road.merge_end_distance
             if ego.lane < 0 and end is not None:
                 urgency = max(1.0 - end / params.urgency_distance, 0.0)
         else:
-            key = np.hypot(dx, y - y[ego_index])
-            candidates = (np.abs(lane - ego.lane) <= 1.0) & (key <= params.window)
-    candidates[ego_index] = False
-    nearby[ego_index] = False
-    chosen = candidates.nonzero()[0].tolist()
+            near = [i for i in range(count) if abs(lane[i] - ego.lane) <= 1.0]
+            y_ego = y[ego_index]
+            distance = np.hypot([dx[i] for i in near], [y[i] - y_ego for i in near]).tolist()
+            key = dict(zip(near, distance, strict=True))
+            candidates = [i for i in near if key[i] <= window]
+    chosen = [i for i in candidates if i != ego_index]
     if len(chosen) > 1:
         chosen.sort(key=lambda i: (key[i], vehicles[i].id))
         chosen = chosen[:cap]
     elif cap == 0:
         chosen = []
-    nearby[chosen] = False
-    order = [ego_index, *chosen, *nearby.nonzero()[0].tolist()]
+    players = {ego_index, *chosen}
+    order = [ego_index, *chosen, *(i for i in nearby if i not in players)]
     ids = tuple(vehicles[i].id for i in order)
-    raw[:, 0] = x
-    raw[:, 1] = y
-    columns = raw[order, :6].T  # x, y, speed, length, width, lane
+    table = [[column[i] for i in order] for column in (x, y, speed, length, width_of, lane)]
     if scenario == "merge" and ego.lane < 0 and road.merge_end_distance is not None:
         # The end of the acceleration lane is a standing obstacle on lane -1, as wide that a
         # vehicle clears it once its centre has left the lane.
         wall = x[ego_index] + 0.5 * ego.length + road.merge_end_distance
         wall_width = max(width - ego.width, 0.1)
         ids = (*ids, RAMP_END_ID)
-        columns = np.concatenate(
-            (columns, [[wall], [-width], [0.0], [0.0], [wall_width], [-1.0]]), axis=1
-        )
-    frame = Frame(ids, *columns, columns, width)
+        for column, value in zip(table, (wall, -width, 0.0, 0.0, wall_width, -1.0), strict=True):
+            column.append(value)
+    columns = np.array(table)  # x, y, speed, length, width, lane
+    frame = Frame(ids, columns, width, columns.tolist())
     idm = resolved_idm(params, desired)
     ego_actions = _ego_actions(state, params, frame, idm, entry)
     iv_actions = _iv_actions(scenario, params.accel, params.decel, keep_speed)
@@ -383,7 +413,7 @@ def _ego_actions(
 ) -> tuple[Action, ...]:
     """The ego's feasible actions, in the spec's order (``entry``: roundabout entry distance)."""
     road = state.road
-    ego_lane = int(frame.lane[0])
+    ego_lane = int(frame.table[5][0])
     up, down = params.accel, -params.decel
     if state.scenario != "highway":
         # Decelerate brakes at least ``decel``, harder if that is what stops the ego behind
@@ -391,7 +421,7 @@ def _ego_actions(
         # roundabout, at its entry point (yielding).
         need = stopping_decel(frame, path_leader(frame, state.scenario), idm.s0)
         if entry is not None and entry > 0.0:
-            need = max(need, min(float(frame.v[0]) ** 2 / (2.0 * entry), MAX_BRAKE))
+            need = max(need, min(frame.table[2][0] ** 2 / (2.0 * entry), MAX_BRAKE))
         brake = min(down, -need)
         decelerate = _action("decelerate", brake, 0)
     if state.scenario == "roundabout" or (state.scenario == "merge" and ego_lane >= 0):
@@ -434,16 +464,22 @@ def _action(
 
 def leader(frame: Frame, index: int, lane: int) -> int | None:
     """Frame index of the nearest vehicle ahead of vehicle ``index`` on ``lane``."""
-    ahead = ((frame.lane == lane) & (frame.x > frame.x[index])).nonzero()[0]
-    ahead = ahead[ahead != index]
-    return None if len(ahead) == 0 else int(ahead[np.argmin(frame.x[ahead])])
+    x, lanes = frame.table[0], frame.table[5]
+    here, best, nearest = x[index], math.inf, None
+    for j, (xj, lane_j) in enumerate(zip(x, lanes, strict=True)):
+        if lane_j == lane and here < xj < best and j != index:
+            best, nearest = xj, j
+    return nearest
 
 
 def follower(frame: Frame, index: int, lane: int) -> int | None:
     """Frame index of the nearest vehicle behind vehicle ``index`` on ``lane``."""
-    behind = ((frame.lane == lane) & (frame.x <= frame.x[index])).nonzero()[0]
-    behind = behind[behind != index]
-    return None if len(behind) == 0 else int(behind[np.argmax(frame.x[behind])])
+    x, lanes = frame.table[0], frame.table[5]
+    here, best, nearest = x[index], -math.inf, None
+    for j, (xj, lane_j) in enumerate(zip(x, lanes, strict=True)):
+        if lane_j == lane and best < xj <= here and j != index:
+            best, nearest = xj, j
+    return nearest
 
 
 def merge_accel(frame: Frame, params: Params, idm: IdmParams) -> float:
@@ -458,14 +494,15 @@ def merge_accel(frame: Frame, params: Params, idm: IdmParams) -> float:
     ahead = leader(frame, 0, 0)
     accel = follow_accel(frame, 0, ahead, idm)
     if ahead is not None:
-        h, v, v_lead = params.horizon, float(frame.v[0]), float(frame.v[ahead])
+        x, speed, length = frame.table[0], frame.table[2], frame.table[3]
+        h, v, v_lead = params.horizon, speed[0], speed[ahead]
         braking = max(params.decel, 1e-6)
         travel = (
             v_lead * v_lead / (2.0 * braking)
             if v_lead < braking * h
             else v_lead * h - 0.5 * braking * h * h
         )
-        gap = float(frame.x[ahead] - frame.x[0] - 0.5 * (frame.length[ahead] + frame.length[0]))
+        gap = x[ahead] - x[0] - 0.5 * (length[ahead] + length[0])
         room = gap + travel - idm.s0
         if room >= 0.5 * v * h:  # reachable without stopping within the horizon
             accel = min(accel, 2.0 * (room - v * h) / (h * h))
@@ -476,12 +513,16 @@ def merge_accel(frame: Frame, params: Params, idm: IdmParams) -> float:
 
 def path_leader(frame: Frame, scenario: str) -> int | None:
     """The ego's leader on its own path (a roundabout ego joins ring lane 0 at ``x = 0``)."""
-    ego_lane = int(frame.lane[0])
+    x, length, lanes = frame.table[0], frame.table[3], frame.table[5]
+    ego_lane = int(lanes[0])
     if scenario != "roundabout" or ego_lane >= 0:
         return leader(frame, 0, ego_lane)
-    past_entry = (frame.lane == 0) & (frame.x - 0.5 * frame.length >= 0.0)
-    ahead = (((frame.lane == ego_lane) | past_entry) & (frame.x > frame.x[0])).nonzero()[0]
-    return None if len(ahead) == 0 else int(ahead[np.argmin(frame.x[ahead])])
+    here, best, nearest = x[0], math.inf, None
+    for j, (xj, size, lane_j) in enumerate(zip(x, length, lanes, strict=True)):
+        on_path = lane_j == ego_lane or (lane_j == 0 and xj - 0.5 * size >= 0.0)
+        if on_path and here < xj < best:
+            best, nearest = xj, j
+    return nearest
 
 
 def stopping_decel(frame: Frame, ahead: int | None, s0: float) -> float:
@@ -491,49 +532,52 @@ def stopping_decel(frame: Frame, ahead: int | None, s0: float) -> float:
     """
     if ahead is None:
         return 0.0
-    closing = float(frame.v[0] - frame.v[ahead])
+    x, speed, length = frame.table[0], frame.table[2], frame.table[3]
+    closing = speed[0] - speed[ahead]
     if closing <= 0.0:
         return 0.0
-    gap = float(frame.x[ahead] - frame.x[0] - 0.5 * (frame.length[ahead] + frame.length[0]))
+    gap = x[ahead] - x[0] - 0.5 * (length[ahead] + length[0])
     return min(closing * closing / (2.0 * max(gap - s0, 0.1)), MAX_BRAKE)
 
 
-def traffic_accels(frame: Frame, first: int, idm: IdmParams) -> np.ndarray:
+def traffic_accels(frame: Frame, first: int, idm: IdmParams) -> list[float]:
     """Acceleration of every frame vehicle from ``first`` on: it keeps its speed unless the
     IDM behind its leader now (the nearest frame vehicle ahead on its lane) says brake.
 
     Never faster than now (a queue is not assumed to clear); standing obstacles stay.
     """
-    x, v, lane, length = frame.x, frame.v, frame.lane, frame.length
-    order = np.lexsort((x, lane))  # by lane, then along the road: a leader comes next
-    behind, ahead = order[:-1], order[1:]
-    same = lane[behind] == lane[ahead]
-    leader_of = np.full(len(x), -1)
-    leader_of[behind[same]] = ahead[same]
-    lead = leader_of[first:]
-    found = lead >= 0
-    accel = np.zeros(len(lead))
-    if not found.any():
-        return accel
-    i, j = np.arange(first, len(x))[found], lead[found]
-    speed = v[i]
-    gap = np.maximum(x[j] - x[i] - 0.5 * (length[j] + length[i]), 0.1)
-    desired = idm.s0 + np.maximum(
-        speed * (idm.T + (speed - v[j]) / (2.0 * math.sqrt(idm.a * idm.b))), 0.0
-    )
-    free = 1.0 - (speed / idm.v0) ** idm.delta
-    # At most 0: a standing obstacle (the end of the acceleration lane) stays where it is.
-    accel[found] = np.minimum(np.maximum(idm.a * (free - (desired / gap) ** 2), -MAX_BRAKE), 0.0)
+    x, v, length, lane = frame.table[0], frame.table[2], frame.table[3], frame.table[5]
+    # By lane, then along the road, then frame order: a vehicle's leader comes next.
+    order = sorted(zip(lane, x, range(len(x)), strict=True))
+    s0, headway, a = idm.s0, idm.T, idm.a
+    scale = 2.0 * math.sqrt(a * idm.b)
+    followers, ratios, pressures = [], [], []
+    for (lane_i, _, i), (lane_j, _, j) in itertools.pairwise(order):
+        if i >= first and lane_i == lane_j:
+            speed = v[i]
+            gap = max(x[j] - x[i] - 0.5 * (length[j] + length[i]), 0.1)
+            pressure = (s0 + max(speed * (headway + (speed - v[j]) / scale), 0.0)) / gap
+            followers.append(i)
+            ratios.append(speed / idm.v0)
+            pressures.append(pressure * pressure)
+    accel = [0.0] * (len(x) - first)
+    if followers:
+        # numpy's power, as the IDM on arrays always had (its last bit can differ from math's).
+        free = (1.0 - np.array(ratios) ** idm.delta).tolist()
+        for i, f, p in zip(followers, free, pressures, strict=True):
+            # At most 0: a standing obstacle (the end of the acceleration lane) stays put.
+            accel[i - first] = min(max(a * (f - p), -MAX_BRAKE), 0.0)
     return accel
 
 
 def follow_accel(frame: Frame, index: int, ahead: int | None, idm: IdmParams) -> float:
     """IDM acceleration of frame vehicle ``index`` behind frame vehicle ``ahead`` (or free)."""
-    v = float(frame.v[index])
+    x, speed, length = frame.table[0], frame.table[2], frame.table[3]
+    v = speed[index]
     if ahead is None:
         return idm_accel(v, None, 0.0, idm)
-    gap = float(frame.x[ahead] - frame.x[index] - 0.5 * (frame.length[ahead] + frame.length[index]))
-    return idm_accel(v, gap, v - float(frame.v[ahead]), idm)
+    gap = x[ahead] - x[index] - 0.5 * (length[ahead] + length[index])
+    return idm_accel(v, gap, v - speed[ahead], idm)
 
 
 def resolved_idm(params: Params, desired_speed: float) -> IdmParams:
@@ -547,16 +591,12 @@ def _with_v0(idm: IdmParams, v0: float) -> IdmParams:
 
 
 def lane_accels(frame: Frame, lanes: list[int], idm: IdmParams) -> list[float]:
-    """The ego's IDM acceleration behind its leader on each of ``lanes`` (one numpy pass)."""
-    ahead = (frame.lane == np.array(lanes, float)[:, None]) & (frame.x > frame.x[0])
-    ahead[:, 0] = False
-    distance = np.where(ahead, frame.x, np.inf)
-    nearest = distance.argmin(axis=1)
-    found = ahead[np.arange(len(lanes)), nearest].tolist()
-    gaps = frame.x[nearest] - frame.x[0] - 0.5 * (frame.length[nearest] + frame.length[0])
-    closing = frame.v[0] - frame.v[nearest]
-    v = float(frame.v[0])
-    return [
-        idm_accel(v, gap if ok else None, dv, idm)
-        for gap, dv, ok in zip(gaps.tolist(), closing.tolist(), found, strict=True)
-    ]
+    """The ego's IDM acceleration behind its leader on each of ``lanes`` (one pass)."""
+    x, lane_of = frame.table[0], frame.table[5]
+    here = x[0]
+    nearest: dict[float, tuple[float, int | None]] = {lane: (math.inf, None) for lane in lanes}
+    for j in range(1, len(x)):
+        found = nearest.get(lane_of[j])
+        if found is not None and here < x[j] < found[0]:
+            nearest[lane_of[j]] = (x[j], j)
+    return [follow_accel(frame, 0, nearest[lane][1], idm) for lane in lanes]
