@@ -44,6 +44,16 @@ def network_files(
     return net, routes
 
 
+LANE_CHANGE_DURATION_S = 2.0
+"""A lane change moves the vehicle across over this long (SUMO's default is an instant jump).
+
+The world model predicts a lane change as a lateral move over ``lane_change_time`` (2 s, see
+docs/payoffs.md); with instant jumps SUMO let a merge judged safe over that move cut in front
+of a close follower at once: 27-36 % of merge trips collided, and 0 of 40 with this setting
+(qgdm-g, seeds 1-4). Both lanes are occupied during the move, so followers react to it.
+"""
+
+
 class SumoSession:
     """A seeded libsumo simulation of one network and demand level (one per process)."""
 
@@ -77,6 +87,7 @@ class SumoSession:
             "--collision.action", "warn",
             "--collision.check-junctions", "true",
             "--collision.mingap-factor", "0",
+            "--lanechange.duration", str(LANE_CHANGE_DURATION_S),
             "--time-to-teleport", "-1",
             "--no-step-log", "true",
             "--no-warnings", "true",

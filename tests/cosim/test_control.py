@@ -50,6 +50,9 @@ def test_a_merge_decision_moves_the_ego_onto_the_main_road_and_holds_its_speed()
         speed = libsumo.vehicle.getSpeed("probe")
         apply_decision("probe", _decision("merge", 0.0, 0), speed, 1.0, model)
         _steps(10)
+        assert libsumo.vehicle.getSpeed("probe") == pytest.approx(speed, abs=0.01)
+        apply_decision("probe", _decision("merge", 0.0, 0), speed, 1.0, model)
+        _steps(10)  # a lane change takes LANE_CHANGE_DURATION_S = 2 s
         assert libsumo.vehicle.getLaneID("probe") == "acc_1"  # schema lane 0
         assert libsumo.vehicle.getSpeed("probe") == pytest.approx(speed, abs=0.01)
         apply_decision("probe", _decision("decelerate", -3.0, 0), speed, 1.0, model)
