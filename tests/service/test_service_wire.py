@@ -178,6 +178,6 @@ def test_query_without_a_service_exits_3_within_its_timeout(free_endpoint):
         "--timeout",
         "0.3",
     )
-    assert out.returncode == 3 and out.stdout == b""
-    assert b"no qgdm replica answered" in out.stderr
+    assert out.returncode == 3 and out.stdout == b"", (out.returncode, out.stdout, out.stderr)
+    assert b"no qgdm replica answered" in out.stderr, out.stderr
     assert time.monotonic() - start < 15  # interpreter start-up included
