@@ -1,10 +1,13 @@
 """Benchmark of the SUMO co-simulation: simulated seconds per wall second and decisions per second.
 
 Each network at high demand with 0 (SUMO and the client's bookkeeping only), 1, 10 and 50 egos
-deciding at 1 Hz through the in-process client (method qgdm-g). Target: >= 50x real time with
-10 egos. ``decide s``: wall time inside ``decide_many``; ``dec/s``: decisions per wall second
-of the whole run (few egos are under control at once: each only while it merges / enters).
-``--check`` exits 1 if a 10-ego row misses it.
+deciding at 1 Hz (method qgdm-g), each egos row twice: through a ``qgdm serve`` replica on
+loopback (``zenoh``: an embedded replica started by the benchmark) and through the in-process
+client (``local``), same seed, so the rows differ only in where decisions are computed. Target:
+>= 50x real time with 10 egos deciding over Zenoh. ``decide s``: wall time inside
+``decide_many``; ``dec/s``: decisions per wall second of the whole run (few egos are under
+control at once: each only while it merges / enters). ``--check`` exits 1 if a 10-ego Zenoh
+row misses it.
 """
 
 from __future__ import annotations
@@ -15,18 +18,18 @@ import platform
 
 from cosim.runner import RunConfig, Runner
 from cosim.session import NETWORK_NAMES
-from qgdm_service.service.client import InProcessClient
+from qgdm_service.service.client import InProcessClient, QGDMClient
+from qgdm_service.service.embedded import EmbeddedService
 
 TARGET_REAL_TIME = 50.0
 TARGET_EGOS = 10
 
 
-def measure(network: str, egos: int, duration: float, seed: int, method: str) -> dict:
+def measure(network: str, egos: int, duration: float, seed: int, method: str, client) -> dict:
     """One run's network summary (wall time, real-time factor, decisions)."""
     config = RunConfig(network=network, demand="high", method=method, egos=egos,
                        duration=duration, seed=seed)  # fmt: skip
-    with InProcessClient() as client:
-        return Runner(config, client).run().network
+    return Runner(config, client).run().network
 
 
 def main(argv: list[str]) -> int:
@@ -43,22 +46,29 @@ def main(argv: list[str]) -> int:
           f"trip ends), step 0.1 s, decisions at 1 Hz, method {args.method}, seed {args.seed}; "
           f"{platform.python_implementation()} {platform.python_version()}")  # fmt: skip
     print(f"target: >= {TARGET_REAL_TIME:g}x real time with {TARGET_EGOS} egos")
-    print(f"{'network':<11} {'egos':>4} {'sim s':>7} {'wall s':>7} {'x real':>7} "
+    print(f"{'network':<11} {'egos':>4} {'via':>5} {'sim s':>7} {'wall s':>7} {'x real':>7} "
           f"{'decide s':>8} {'decisions':>9} {'dec/s':>7} {'vehicles':>8}  result")  # fmt: skip
     missed = 0
-    for network in args.network or NETWORK_NAMES:
-        for egos in args.egos or (0, 1, 10, 50):
-            row = measure(network, egos, args.duration, args.seed, args.method)
-            factor = row["real_time_factor"]
-            verdict = ""
-            if egos == TARGET_EGOS:
-                ok = factor >= TARGET_REAL_TIME
-                missed += not ok
-                verdict = "PASS" if ok else "MISS"
-            print(f"{network:<11} {egos:>4} {row['simulated_s']:>7.0f} {row['wall_s']:>7.2f} "
-                  f"{factor:>7.0f} {row['decision_wall_s']:>8.2f} {row['decisions']:>9} "
-                  f"{row['decisions_per_wall_s']:>7.0f} "
-                  f"{row['vehicles_arrived'] or 0:>8.0f}  {verdict}")  # fmt: skip
+    with (
+        EmbeddedService() as service,
+        QGDMClient([service.endpoint], timeout=2.0, namespace=service.namespace) as remote,
+        InProcessClient() as local,
+    ):
+        for network in args.network or NETWORK_NAMES:
+            for egos in args.egos or (0, 1, 10, 50):
+                for via, client in (("zenoh", remote), ("local", local))[: 2 if egos else 1]:
+                    row = measure(network, egos, args.duration, args.seed, args.method, client)
+                    factor = row["real_time_factor"]
+                    verdict = ""
+                    if egos == TARGET_EGOS and via == "zenoh":
+                        ok = factor >= TARGET_REAL_TIME
+                        missed += not ok
+                        verdict = "PASS" if ok else "MISS"
+                    shown = via if egos else "-"
+                    print(f"{network:<11} {egos:>4} {shown:>5} {row['simulated_s']:>7.0f} "
+                          f"{row['wall_s']:>7.2f} {factor:>7.0f} {row['decision_wall_s']:>8.2f} "
+                          f"{row['decisions']:>9} {row['decisions_per_wall_s']:>7.0f} "
+                          f"{row['vehicles_arrived'] or 0:>8.0f}  {verdict}")  # fmt: skip
     print(f"{missed} row(s) missed the target" if missed else "all rows met the target")
     print(f"load average (1 min) before / after: {load_before:.2f} / {os.getloadavg()[0]:.2f}")
     return 1 if args.check and missed else 0
