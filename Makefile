@@ -13,14 +13,14 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # The demo: a qgdm serve replica on a free loopback port (embedded Zenoh peer), a short
-# benchmark of the 2- and 3-player merge and roundabout scenarios through it, the results table.
+# benchmark of every scenario through it (QGDM-G, a classical game, a baseline), the table.
 DEMO_OUT     := results/demo
-DEMO_METHODS := qgdm-g,qgdm-u,cg-ms,cg-epd,cg-ne,cor-mp,mobil,idm
+DEMO_METHODS := qgdm-g,cg-ms,cor-mp
 
 demo: $(STAMP)
 	rm -rf $(DEMO_OUT)
-	$(VENV)/bin/qgdm-bench run --serve --scenario merge-2p,merge-3p,roundabout-2p,roundabout-3p \
-		--method $(DEMO_METHODS) --episodes 10 --seed 0 --workers 2 --out $(DEMO_OUT)
+	$(VENV)/bin/qgdm-bench run --serve --scenario all --method $(DEMO_METHODS) \
+		--episodes 6 --seed 0 --workers 2 --out $(DEMO_OUT)
 	$(VENV)/bin/qgdm-bench report $(DEMO_OUT)
 
 test: $(STAMP)
