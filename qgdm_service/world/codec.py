@@ -116,18 +116,17 @@ def decode_world_state(payload: bytes | str) -> WorldState:
 
 def decode_decision(payload: bytes) -> DecisionMsg:
     """Parse a decision reply; raise :class:`WorldError` if it is not one."""
-    try:
-        return _DECISION_DECODER.decode(payload)
-    except msgspec.DecodeError as exc:
-        raise _translate(payload, exc) from None
-    except RecursionError:
-        raise _too_deep() from None
+    return _decode_reply(_DECISION_DECODER, payload)
 
 
 def decode_error(payload: bytes) -> ErrorMsg:
     """Parse an error reply; raise :class:`WorldError` if it is not one."""
+    return _decode_reply(_ERROR_DECODER, payload)
+
+
+def _decode_reply(decoder: msgspec.json.Decoder, payload: bytes):
     try:
-        return _ERROR_DECODER.decode(payload)
+        return decoder.decode(payload)
     except msgspec.DecodeError as exc:
         raise _translate(payload, exc) from None
     except RecursionError:
