@@ -23,6 +23,7 @@ from __future__ import annotations
 from time import perf_counter_ns
 
 from ..engine import Budget, BudgetExceeded, Game, GameError, solve
+from .adaptive import BASE_METHOD, shipped_table
 from .baselines import BASELINES
 from .errors import QUOTED_MESSAGE_LIMIT, WorldError, clip
 from .games.registry import build_game
@@ -71,10 +72,11 @@ def decide(state: WorldState, budget: Budget | None = None) -> DecisionMsg:
     if method.game:
         u = payoff_array(game, params)
         labels = game.labels
+        engine_method, quantum = method.name, params.quantum
+        if method.adaptive:  # qgdm-a: qgdm-g with the learned circuit of this game's context
+            engine_method, quantum = BASE_METHOD, shipped_table().circuit(game.scenario, u)
         try:
-            result = solve(
-                Game.create(u, labels), method.name, params.quantum, budget, eu=params.eu
-            )
+            result = solve(Game.create(u, labels), engine_method, quantum, budget, eu=params.eu)
         except BudgetExceeded as exc:
             message = f"{exc}; lower params.players or choose another method"
             raise WorldError("too_expensive", message, "$.params") from None

@@ -6,6 +6,9 @@ quantum ones take ``params.quantum``; every one takes ``params.eu``); baselines 
 world state with ``step = "baseline"`` (their rules live in :mod:`.baselines`, keyed by the
 names here). The wire schema, ``decide``, the front ends and the benchmarks import these names.
 
+``qgdm-a`` is qgdm-g with its circuit looked up per game (:mod:`.adaptive`); it takes no
+``params.quantum``.
+
 Adding a method: a game method is one ``Source`` entry in the engine's ``SOURCES``; a baseline
 is a function in :mod:`.baselines` registered in its ``BASELINES`` and an entry in
 :data:`BASELINE_METHODS`.
@@ -19,7 +22,10 @@ from ..engine.pipeline import STEPS as PIPELINE_STEPS
 from ..engine.sources import SOURCES
 from .errors import WorldError, clip
 
-GAME_METHODS = tuple(SOURCES)
+ADAPTIVE_METHODS = ("qgdm-a",)
+"""Game methods that play qgdm-g with a circuit chosen per game by a learned table
+(:mod:`.adaptive`)."""
+GAME_METHODS = (*SOURCES, *ADAPTIVE_METHODS)
 """Methods that solve the scenario's game with the engine's pipeline."""
 QUANTUM_METHODS = tuple(name for name, source in SOURCES.items() if source.circuit)
 """Game methods that take ``params.quantum``."""
@@ -45,10 +51,13 @@ class Method:
     """Accepts ``params.quantum`` (the circuit options of the quantum game methods)."""
     keep_speed: bool = False
     """Its game gives every IV a 'keep speed' action (COR-MP's assumption)."""
+    adaptive: bool = False
+    """Plays qgdm-g with the circuit the learned table gives the game's context (qgdm-a)."""
 
 
 REGISTRY = {
     **{name: Method(name, game=True, quantum=source.circuit) for name, source in SOURCES.items()},
+    **{name: Method(name, game=True, adaptive=True) for name in ADAPTIVE_METHODS},
     **{name: Method(name, game=False, keep_speed=name == "cor-mp") for name in BASELINE_METHODS},
 }
 """Every method by name."""

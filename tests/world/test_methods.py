@@ -14,13 +14,20 @@ from qgdm_service.world.baselines import BASELINES
 from qgdm_service.world.decide import decide
 from qgdm_service.world.errors import WorldError
 from qgdm_service.world.games.registry import SCENARIOS as SCENARIO_GAMES
-from qgdm_service.world.methods import BASELINE_METHODS, GAME_METHODS, METHODS, REGISTRY, lookup
+from qgdm_service.world.methods import (
+    ADAPTIVE_METHODS,
+    BASELINE_METHODS,
+    GAME_METHODS,
+    METHODS,
+    REGISTRY,
+    lookup,
+)
 from qgdm_service.world.schema import METHODS as WIRE_METHODS
 from qgdm_service.world.schema import SCENARIOS, Scenario, WorldState
 
 
 def test_every_method_has_one_entry_and_baselines_have_a_rule():
-    assert GAME_METHODS == ENGINE_GAME_METHODS
+    assert (*ENGINE_GAME_METHODS, *ADAPTIVE_METHODS) == GAME_METHODS
     assert WIRE_METHODS is METHODS and tuple(REGISTRY) == METHODS
     assert set(BASELINES) == set(BASELINE_METHODS)
     assert {m.name for m in REGISTRY.values() if m.quantum} == {"qgdm-u", "qgdm-g"}
@@ -49,7 +56,7 @@ def example(name: str, method: str, **params) -> WorldState:
 
 
 def test_every_engine_source_is_a_game_method_declared_once():
-    assert tuple(SOURCES) == GAME_METHODS
+    assert tuple(SOURCES) == GAME_METHODS[: len(SOURCES)]
     assert {"go", "cg-qre"} <= set(METHODS) and set(GAME_METHODS).isdisjoint(BASELINE_METHODS)
     assert all(REGISTRY[name].quantum == source.circuit for name, source in SOURCES.items())
 
