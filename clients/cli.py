@@ -46,6 +46,7 @@ def _settings(args: argparse.Namespace) -> RunSettings:
         seed=args.seed,
         simulation_frequency=args.sim_hz,
         policy_frequency=args.policy_hz,
+        time_limit=args.time_limit,
     )
 
 
@@ -251,6 +252,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--policy-hz", type=int, default=None, metavar="HZ",
         help="decision frequency, Hz (default: 2)",
+    )  # fmt: skip
+    run.add_argument(
+        "--time-limit", type=float, default=None, metavar="S",
+        help="simulated seconds an episode may last, then it ends as a timeout (default: each"
+        " scenario's own, see qgdm-bench scenarios); part of the run's identity",
     )  # fmt: skip
     run.add_argument("--quiet", action="store_true", help="no count and progress lines")
     run.set_defaults(func=_run)

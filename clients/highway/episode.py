@@ -10,7 +10,8 @@ itself is :func:`drive`, which waits for each decision: the Gymnasium environmen
 * ``success``: the ego reached the goal (merged and x >= 370 m; 10 m down the exit road;
   HIGHWAY_SECTION metres of highway) without collision;
 * ``stuck``: the ego has been slower than STUCK_SPEED for STUCK_TIME seconds in a row;
-* ``timeout``: the scenario's time limit passed first (also a failure: not a success).
+* ``timeout``: the time limit passed first (the scenario's own, or the run's ``--time-limit``;
+  also a failure: not a success).
 
 Episode ``i`` of a run with seed ``S`` uses seed ``S + i`` in every scenario and for every
 method: same initial setup and same IV draws (common random numbers). The run itself (pool,
@@ -19,6 +20,7 @@ resume, progress) is the shared front-end layer's (:mod:`qgdm_service.frontend`)
 
 from __future__ import annotations
 
+import math
 import time
 from collections import Counter
 from collections.abc import Callable, Generator
@@ -181,10 +183,16 @@ class RunSettings:
     seed: int = 0
     simulation_frequency: int | None = None
     policy_frequency: int | None = None
+    time_limit: float | None = None
+    """Simulated seconds an episode may last (None: each scenario's own ``TIME_LIMIT``)."""
 
     def __post_init__(self) -> None:
         if self.episodes < 0:
             raise ValueError(f"--episodes must be >= 0, got {self.episodes}")
+        if self.time_limit is not None and not (0 < self.time_limit < math.inf):
+            raise ValueError(
+                f"--time-limit must be a positive number of seconds, got {self.time_limit}"
+            )
         sim = self.simulation_frequency or SIMULATION_FREQUENCY
         policy = self.policy_frequency or POLICY_FREQUENCY
         if sim <= 0 or policy <= 0 or sim % policy:
@@ -200,16 +208,22 @@ class RunSettings:
             config["simulation_frequency"] = self.simulation_frequency
         if self.policy_frequency is not None:
             config["policy_frequency"] = self.policy_frequency
+        if self.time_limit is not None:
+            config["time_limit"] = float(self.time_limit)
         return config
 
     def identity(self) -> dict:
         """What a row depends on besides its key (effective frequencies: a changed default
-        shows)."""
-        return {
+        shows). A time limit is in it only when set, so that the runs stored before the option
+        (every scenario at its own limit) keep their identity and still resume."""
+        identity: dict = {
             "seed": self.seed,
             "simulation_frequency": self.simulation_frequency or SIMULATION_FREQUENCY,
             "policy_frequency": self.policy_frequency or POLICY_FREQUENCY,
         }
+        if self.time_limit is not None:
+            identity["time_limit"] = float(self.time_limit)
+        return identity
 
     def plan(self) -> dict:
         """Which rows the run plays."""
