@@ -39,8 +39,10 @@ def _cell(value: object) -> str:
 def sample_rows(
     count: int, seed: int, scenarios: frozenset[str] | None = None, path: Path = CAMPAIGN
 ) -> list[dict[str, str]]:
-    """``count`` distinct stored rows (of ``scenarios``, all if None) drawn with ``seed``."""
-    with gzip.open(path, "rt", newline="") as handle:
+    """``count`` distinct stored rows (of ``scenarios``, all if None) drawn with ``seed`` from
+    ``path`` (``episodes.csv``, or gzipped ``.gz``)."""
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "rt", newline="") as handle:
         rows = [
             r for r in csv.DictReader(handle) if scenarios is None or r["scenario"] in scenarios
         ]
@@ -77,10 +79,15 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--workers", type=int, default=1, help="worker processes (1)")
     parser.add_argument("--check", action="store_true", help="exit 1 on any difference")
     parser.add_argument("--scenario", help="comma-separated scenarios to draw from (all)")
+    parser.add_argument(
+        "--rows", type=Path, default=CAMPAIGN, metavar="FILE",
+        help="the rows to draw from: episodes.csv or .csv.gz of a seed-0 run at the default"
+        " frequencies (default: the published campaign's)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     started = time.perf_counter()
     scenarios = frozenset(args.scenario.split(",")) if args.scenario else None
-    rows = sample_rows(args.episodes, args.sample_seed, scenarios)
+    rows = sample_rows(args.episodes, args.sample_seed, scenarios, args.rows)
     differences = replay(rows, args.workers)
     changed = {task: diff for task, diff in differences.items() if diff}
     for task, diff in sorted(changed.items()):
