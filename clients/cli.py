@@ -210,6 +210,7 @@ gymnasium.make("qgdm/merge-2p-v0") (one per scenario).
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of qgdm-bench."""
     from qgdm_bench import SCENARIO_NAMES
+    from qgdm_bench.adapt import add_parser as add_adapt_parser
     from qgdm_bench.tune import add_parser as add_tune_parser
     from qgdm_service.cli import command_line
     from qgdm_service.frontend.executor_options import add_executor_options
@@ -285,6 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
     sc = sub.add_parser("scenarios", help="list the scenarios and their Gymnasium ids")
     sc.set_defaults(func=_scenarios)
     add_tune_parser(sub)
+    add_adapt_parser(sub)
     return parser
 
 
