@@ -27,21 +27,23 @@ from typing import Any
 
 import msgspec
 
+from qgdm_bench.tune_report import write_report
 from qgdm_bench.tune_space import (
     Family,
     StudyError,
     eu_decider,
-    quantum_override,
     split_entry,
     suggest,
     tuned_decider,
 )
-from qgdm_service.evaluation.metrics import exact_mcnemar, wilson_interval
+from qgdm_service.engine.pipeline import STEPS
 from qgdm_service.frontend.measures import COLLISION, SUCCESS
 
 TUNE_HINT = "pip install 'qgdm-service[ray]' (Ray Tune and optuna)"
 TUNED = "tuned"
 """The label of the best configuration's rows in the evaluation."""
+STEP_3 = STEPS[-1]
+"""The expected-utility step: the only one where the probability source or circuit plays."""
 
 
 @dataclass(frozen=True)
@@ -184,10 +186,49 @@ class Rows:
         return [self.rows[(label, s)] for s in seeds]
 
 
+def shares_first_steps(entry: str) -> bool:
+    """True: ``entry`` decides steps 1 and 2 exactly as the base method does (a game method on
+    the scenario's own game; COR-MP's keep-speed game and the rule baselines do not)."""
+    from qgdm_service.world.methods import REGISTRY
+
+    method = REGISTRY[split_entry(entry)[0]]
+    return method.game and not method.keep_speed
+
+
+def reached_step_3(row: Mapping[str, Any]) -> bool:
+    """The episode had a step-3 decision (or a fallback): the only place game methods differ."""
+    return bool(row["steps"].get(STEP_3)) or bool(row.get("fallbacks"))
+
+
+def share(rows: Rows, label: str, entry: str, seeds: range, config: Mapping | None,
+          reference: str) -> None:  # fmt: skip
+    """Keep, unplayed, the episodes of ``label`` in which ``reference`` (the base method, on
+    the same seeds) never reached step 3: steps 1 and 2 do not depend on the probability source,
+    the circuit or ``params.eu``, so the episode is the same decision for decision (a copy
+    marked ``shared``)."""
+    if label == reference or not shares_first_steps(entry):
+        return
+    method = split_entry(entry)[0]
+    copies = [
+        {
+            **{k: v for k, v in ref.items() if k not in ("label", "config")},
+            "method": method,
+            "shared": reference,
+        }
+        for ref in (rows.rows.get((reference, s)) for s in rows.missing(label, seeds, config))
+        if ref is not None and not reached_step_3(ref)
+    ]
+    rows.add(label, copies, {"config": dict(config)} if config else None)
+
+
 def fill(
-    rows: Rows, jobs: list[tuple[str, str, range, Mapping | None, Family]], workers: int
+    rows: Rows,
+    jobs: list[tuple[str, str, range, Mapping | None, Family]],
+    workers: int,
+    reference: str | None = None,
 ) -> None:
-    """Play every missing episode of ``jobs`` (label, method, seeds, circuit, family) on Ray."""
+    """Play every missing episode of ``jobs`` (label, method, seeds, circuit, family) on Ray;
+    with ``reference`` (a label played before), the episodes :func:`share` keeps are not played."""
     import ray
 
     @ray.remote(num_cpus=1)
@@ -201,6 +242,8 @@ def fill(
 
     pending = {}
     for label, method, seeds, config, family in jobs:
+        if reference is not None:
+            share(rows, label, method, seeds, config, reference)
         todo = rows.missing(label, seeds, config)
         size = max(1, math.ceil(len(todo) / (4 * workers)))
         for start in range(0, len(todo), size):
@@ -215,14 +258,21 @@ def fill(
 # ------------------------------------------------------------------- the stages
 
 
-def _trial(config: dict, family: Family, method: str, seeds: list[int], bound: float) -> dict:
-    """One Tune trial: the circuit of ``config`` on the training seeds."""
-    cr, sr = rates(play(family.scenario, method, seeds, tuned_decider(config, family)))
+def _trial(
+    config: dict, family: Family, method: str, seeds: list[int], shared: list[dict], bound: float
+) -> dict:
+    """One Tune trial: the circuit of ``config`` on the training ``seeds`` where the base method
+    reached step 3, plus the ``shared`` episodes of the others (where no circuit plays)."""
+    played = play(family.scenario, method, seeds, tuned_decider(config, family))
+    cr, sr = rates(played + shared)
     return {"score": score(cr, sr, bound), "cr": cr, "sr": sr}
 
 
-def search(study: Study, family: Family, folder: Path, bound: float) -> list[dict]:
-    """Ray Tune + Optuna over the family's circuits; every finished trial, best first."""
+def search(
+    study: Study, family: Family, folder: Path, bound: float, base: list[dict]
+) -> list[dict]:
+    """Ray Tune + Optuna over the family's circuits; every finished trial, best first (``base``:
+    the base method's training rows, whose step-3-free episodes every circuit shares)."""
     from functools import partial
 
     from ray import tune
@@ -231,7 +281,12 @@ def search(study: Study, family: Family, folder: Path, bound: float) -> list[dic
     path = (folder / "tune").resolve()
     trainable = tune.with_resources(
         tune.with_parameters(
-            _trial, family=family, method=study.base_method, seeds=list(study.training), bound=bound
+            _trial,
+            family=family,
+            method=study.base_method,
+            seeds=[r["seed"] for r in base if reached_step_3(r)],
+            shared=[{"outcome": r["outcome"]} for r in base if not reached_step_3(r)],
+            bound=bound,
         ),
         {"cpu": 1},
     )
@@ -259,82 +314,46 @@ def search(study: Study, family: Family, folder: Path, bound: float) -> list[dic
     return trials
 
 
-def summary(rows: list[tuple[str, list[dict]]]) -> list[str]:
-    """Markdown: CR / SR with Wilson 95 % intervals per label, McNemar of the first against
-    each other on the same seeds."""
-
-    def rate(k: int, n: int) -> str:
-        low, high = wilson_interval(k, n)
-        return f"{100 * k / n:.1f} [{100 * low:.1f}, {100 * high:.1f}]"
-
-    lines = [
-        "| method | N | collisions | CR % [95% CI] | successes | SR % [95% CI] |"
-        + " collision: only first / only this, p | success: only first / only this, p |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    first = rows[0][1]
-    for label, group in rows:
-        n = len(group)
-        col = sum(r["outcome"] == COLLISION for r in group)
-        suc = sum(r["outcome"] == SUCCESS for r in group)
-        paired = ["", ""]
-        if group is not first:
-            for i, outcome in enumerate((COLLISION, SUCCESS)):
-                mine = [a["outcome"] == outcome for a in first]
-                theirs = [b["outcome"] == outcome for b in group]
-                only_first = sum(a and not b for a, b in zip(mine, theirs, strict=True))
-                only_this = sum(b and not a for a, b in zip(mine, theirs, strict=True))
-                p = exact_mcnemar(only_first, only_this)
-                paired[i] = f"{only_first} / {only_this}, p = {p:.2g}"
-        lines.append(
-            f"| {label} | {n} | {col} | {rate(col, n)} | {suc} | {rate(suc, n)} |"
-            f" {paired[0]} | {paired[1]} |"
-        )
-    return lines
-
-
 def run_family(study: Study, family: Family) -> list[str]:
-    """Baselines on the training seeds, the search, the best circuit on the evaluation seeds."""
+    """Baselines on the training seeds, the search, the best circuit on the evaluation seeds;
+    the base method is played first on both, and every other game method shares its episodes
+    that never reached step 3 (:func:`share`)."""
     folder = study.output / family.scenario
     folder.mkdir(parents=True, exist_ok=True)
     rows = Rows(folder / "episodes.jsonl")
-    references = dict.fromkeys((*study.baselines, study.base_method))  # the untuned one too
+    base = study.base_method
+    references = dict.fromkeys((base, *study.baselines))  # the untuned one too
     training = [(f"train:{m}", m, study.training, None, family) for m in references]
-    fill(rows, training, study.workers)
-    seen = {m: rates(rows.of(f"train:{m}", study.training)) for m in references}
-    bound = min(seen[m][0] for m in study.baselines)
-    trials = search(study, family, folder, bound)
+    fill(rows, training[:1], study.workers)
+    fill(rows, training[1:], study.workers, reference=f"train:{base}")
+    seen = {m: rows.of(f"train:{m}", study.training) for m in references}
+    bound = min(rates(seen[m])[0] for m in study.baselines)
+    trials = search(study, family, folder, bound, seen[base])
     if not trials:
         raise StudyError(f"{family.scenario}: no trial finished")
     (folder / "trials.json").write_text(json.dumps({"bound": bound, "trials": trials}, indent=1))
     best = trials[0]["config"]
-    evaluation = [(TUNED, study.base_method, study.evaluation, best, family)]
-    evaluation += [(m, m, study.evaluation, None, family) for m in study.compare]
-    fill(rows, evaluation, study.workers)
-    labels = [TUNED, *study.compare]
-    ev = study.evaluation
-    text = [
-        f"## {family.scenario}: {len(trials)} trials x {len(study.training)} training episodes"
-        + f" (seeds {study.training.start}-{study.training.stop - 1}),"
-        f" evaluation seeds {ev.start}-{ev.stop - 1}",
-        "",
-        f"training seeds (CR / SR %; the CR bound is {100 * bound:.1f} %, the best of"
-        f" {', '.join(study.baselines)}): "
-        + ", ".join(f"{m} {100 * cr:.1f} / {100 * sr:.1f}" for m, (cr, sr) in seen.items()),
-        "",
-        "best trials (training): "
-        + "; ".join(
-            f"score {t['score']:.3f} CR {100 * t['cr']:.0f} % SR {100 * t['sr']:.0f} %"
-            for t in trials[:3]
-        ),
-        "",
-        f"tuned = {study.base_method} with params.quantum ="
-        f" `{json.dumps(quantum_override(best, family, family.shape))}`",
-        "",
-        *summary([(label, rows.of(label, ev)) for label in labels]),
+    labels = list(dict.fromkeys((base, TUNED, *study.compare)))
+    evaluation = [
+        (label, base, study.evaluation, best, family)
+        if label == TUNED
+        else (label, label, study.evaluation, None, family)
+        for label in labels
     ]
-    (folder / "summary.md").write_text("\n".join(text) + "\n")
-    return text
+    fill(rows, evaluation[:1], study.workers)
+    fill(rows, evaluation[1:], study.workers, reference=base)
+    return write_report(
+        folder,
+        family,
+        study,
+        bound=bound,
+        trials=trials,
+        training={m: seen[m] for m in references},
+        evaluation={
+            label: rows.of(label, study.evaluation)
+            for label in sorted(labels, key=lambda label: label != TUNED)  # tuned: the reference
+        },
+    )
 
 
 def add_parser(sub: Any) -> None:

@@ -145,10 +145,13 @@ shape = [2, 2]
     folder = tmp_path / "out" / "merge-2p"
     rows = (folder / "episodes.jsonl").read_text().splitlines()
     labels = sorted(json.loads(line)["label"] for line in rows)
-    assert labels == ["qgdm-g/conditional", "train:cor-mp", "train:qgdm-g", "tuned"]
+    assert labels == ["qgdm-g", "qgdm-g/conditional", "train:cor-mp", "train:qgdm-g", "tuned"]
     trials = json.loads((folder / "trials.json").read_text())["trials"]
     assert len(trials) == 1 and set(trials[0]) == {"score", "cr", "sr", "config"}
     assert "| tuned | 1 |" in (folder / "summary.md").read_text()
+    assert {"search.png", "search.svg", "cr_vs_sr.png", "cr_vs_sr.svg"} <= {
+        p.name for p in folder.iterdir()
+    }
     assert args.func(args) == 0  # everything done: nothing is played again
     assert (folder / "episodes.jsonl").read_text().splitlines() == rows
     assert "| qgdm-g/conditional | 1 |" in capsys.readouterr().out
