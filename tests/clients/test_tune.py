@@ -13,10 +13,12 @@ import optuna
 import pytest
 
 from qgdm_bench.highway.scenarios import SCENARIOS
-from qgdm_bench.tune import Rows, add_parser, read_study, score
+from qgdm_bench.tune import Rows, add_parser, play, reached_step_3, read_study, score, share
+from qgdm_bench.tune_report import best_table, training_front
 from qgdm_bench.tune_space import (
     Family,
     StudyError,
+    eu_decider,
     quantum_override,
     suggest,
     tuned_decider,
@@ -155,3 +157,61 @@ shape = [2, 2]
     assert args.func(args) == 0  # everything done: nothing is played again
     assert (folder / "episodes.jsonl").read_text().splitlines() == rows
     assert "| qgdm-g/conditional | 1 |" in capsys.readouterr().out
+
+
+TIMING = ("decision_ms", "decision_p50_ms", "decision_p99_ms", "wall_s", "method")
+
+
+def test_an_episode_without_step_3_is_the_same_for_every_game_method():
+    """What lets the study share such episodes instead of playing them again."""
+    seeds = range(100000, 100004)  # 100000 and 100003 never reach step 3 in merge-3p
+    base = {r["seed"]: r for r in play("merge-3p", "qgdm-g", seeds, None)}
+    free = [s for s, r in base.items() if not reached_step_3(r)]
+    assert free and len(free) < len(seeds)
+    circuit = {"gamma": 1.2, "op0": "X", "op1": "H", "op2": "U", "theta2": 2.0, "psi0": "5",
+               "encoding": "binary"}  # fmt: skip
+    players = {
+        **{m: None for m in ("go", "qgdm-u", "cg-qre", "cg-ms", "cg-epd", "cg-ne", "qgdm-a")},
+        "qgdm-g/conditional": eu_decider("conditional"),
+        "tuned": tuned_decider(circuit, MERGE_3P),
+    }
+    for name, decider in players.items():
+        method = "qgdm-g" if name in ("tuned", "qgdm-g/conditional") else name
+        for row in play("merge-3p", method, free, decider):
+            strip = lambda r: {k: v for k, v in r.items() if k not in TIMING}  # noqa: E731
+            assert strip(row) == strip(base[row["seed"]]), name
+
+
+def test_sharing_copies_only_step_3_free_episodes_of_game_methods(tmp_path):
+    rows = Rows(tmp_path / "episodes.jsonl")
+    free = {"seed": 1, "outcome": "success", "steps": {"dominant": 5}, "fallbacks": 0}
+    third = {"seed": 2, "outcome": "collision", "steps": {"expected_utility": 1}, "fallbacks": 0}
+    fell_back = {"seed": 3, "outcome": "success", "steps": {"dominant": 4}, "fallbacks": 1}
+    rows.add("qgdm-g", [{**r, "method": "qgdm-g"} for r in (free, third, fell_back)])
+    share(rows, "tuned", "qgdm-g", range(1, 4), {"gamma": 0.5}, reference="qgdm-g")
+    share(rows, "qgdm-g/conditional", "qgdm-g/conditional", range(1, 4), None, "qgdm-g")
+    share(rows, "cor-mp", "cor-mp", range(1, 4), None, reference="qgdm-g")
+    again = Rows(tmp_path / "episodes.jsonl")
+    assert again.missing("tuned", range(1, 4), {"gamma": 0.5}) == [2, 3]
+    assert again.rows[("tuned", 1)]["shared"] == "qgdm-g"
+    assert again.rows[("qgdm-g/conditional", 1)]["method"] == "qgdm-g"
+    assert again.missing("cor-mp", range(1, 4)) == [1, 2, 3]  # its own game: never shared
+
+
+def test_the_best_table_lists_the_best_and_the_training_front():
+    trials = [
+        {"score": 0.7, "cr": 0.0, "sr": 0.7, "config": {"gamma": 0.1, "op0": "H", "op1": "U",
+         "theta1": 0.5, "op2": "Z", "psi0": "6", "encoding": "binary"}},
+        {"score": -0.02, "cr": 0.02, "sr": 0.9, "config": {"gamma": 1.0, "op0": "I",
+         "op1": "X", "op2": "Y", "psi0": "epd", "encoding": "binary"}},
+        {"score": 0.6, "cr": 0.0, "sr": 0.6, "config": {"gamma": 1.0, "op0": "I",
+         "op1": "X", "op2": "Y", "psi0": "epd", "encoding": "binary"}},
+    ]  # fmt: skip
+    assert training_front(trials) == [0, 1]
+    table = best_table(trials, MERGE_3P, 50)
+    assert len(table) == 2 + 3
+    assert (
+        "| 1 | 0.700 | 0.0 [0.0, 7.1] | 70.0 [56.2, 80.9] | yes | 0.100 | H, U(0.500), Z |"
+        in (table[2])
+    )
+    assert "\\|110⟩" in table[2] and "equal superposition" in table[3]
