@@ -19,9 +19,7 @@ from __future__ import annotations
 
 import json
 import math
-import tomllib
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -30,8 +28,10 @@ import msgspec
 from qgdm_bench.tune_report import write_report
 from qgdm_bench.tune_space import (
     Family,
+    Study,
     StudyError,
     eu_decider,
+    read_study,
     split_entry,
     suggest,
     tuned_decider,
@@ -44,76 +44,6 @@ TUNED = "tuned"
 """The label of the best configuration's rows in the evaluation."""
 STEP_3 = STEPS[-1]
 """The expected-utility step: the only one where the probability source or circuit plays."""
-
-
-@dataclass(frozen=True)
-class Study:
-    """A study file, read and checked."""
-
-    output: Path
-    base_method: str
-    baselines: tuple[str, ...]
-    compare: tuple[str, ...]
-    """Methods played beside the tuned circuit; ``method/conditional``: with ``params.eu``."""
-    training: range
-    evaluation: range
-    families: tuple[Family, ...]
-    sampler_seed: int
-    workers: int
-
-
-def read_study(path: Path) -> Study:
-    """The study in ``path`` (StudyError on a missing key, a bad value or overlapping seeds)."""
-    try:
-        raw = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise StudyError(f"{path}: {exc}") from None
-    try:
-        training = range(
-            raw["training"]["seed"], raw["training"]["seed"] + raw["training"]["episodes"]
-        )
-        evaluation = range(
-            raw["evaluation"]["seed"], raw["evaluation"]["seed"] + raw["evaluation"]["episodes"]
-        )
-        families = tuple(
-            Family(f["scenario"], tuple(f["shape"]), int(f.get("trials", raw.get("trials", 20))))
-            for f in raw["family"]
-        )
-        study = Study(
-            output=Path(raw["output"]),
-            base_method=raw.get("base_method", "qgdm-g"),
-            baselines=tuple(raw["baselines"]),
-            compare=tuple(raw["compare"]),
-            training=training,
-            evaluation=evaluation,
-            families=families,
-            sampler_seed=int(raw.get("sampler_seed", 0)),
-            workers=int(raw.get("workers", 1)),
-        )
-    except (KeyError, TypeError, ValueError) as exc:
-        raise StudyError(f"{path}: missing or bad key {exc}") from None
-    from qgdm_service.engine.pipeline import EU_MODES
-    from qgdm_service.world.methods import METHODS, QUANTUM_METHODS
-
-    unknown = sorted(
-        entry
-        for entry in {*study.baselines, *study.compare}
-        if split_entry(entry)[0] not in METHODS or split_entry(entry)[1] not in EU_MODES
-    )
-    if unknown or study.base_method not in QUANTUM_METHODS:
-        raise StudyError(
-            f"{path}: base_method must be one of {', '.join(QUANTUM_METHODS)} and baselines /"
-            " compare known methods (method/conditional: with eu = conditional); unknown:"
-            f" {', '.join(unknown) or study.base_method}"
-        )
-    if not training or not evaluation:
-        raise StudyError(f"{path}: training and evaluation need at least one episode each")
-    if max(training.start, evaluation.start) < min(training.stop, evaluation.stop):
-        raise StudyError(
-            f"{path}: training seeds {training.start}-{training.stop - 1} overlap evaluation"
-            f" seeds {evaluation.start}-{evaluation.stop - 1}"
-        )
-    return study
 
 
 # ------------------------------------------------------------------- playing episodes
@@ -323,10 +253,11 @@ def run_family(study: Study, family: Family) -> list[str]:
     rows = Rows(folder / "episodes.jsonl")
     base = study.base_method
     references = dict.fromkeys((base, *study.baselines))  # the untuned one too
-    training = [(f"train:{m}", m, study.training, None, family) for m in references]
+    train, ev = study.training_of(family), study.evaluation_of(family)
+    training = [(f"train:{m}", m, train, None, family) for m in references]
     fill(rows, training[:1], study.workers)
     fill(rows, training[1:], study.workers, reference=f"train:{base}")
-    seen = {m: rows.of(f"train:{m}", study.training) for m in references}
+    seen = {m: rows.of(f"train:{m}", train) for m in references}
     bound = min(rates(seen[m])[0] for m in study.baselines)
     trials = search(study, family, folder, bound, seen[base])
     if not trials:
@@ -335,9 +266,7 @@ def run_family(study: Study, family: Family) -> list[str]:
     best = trials[0]["config"]
     labels = list(dict.fromkeys((base, TUNED, *study.compare)))
     evaluation = [
-        (label, base, study.evaluation, best, family)
-        if label == TUNED
-        else (label, label, study.evaluation, None, family)
+        (label, base, ev, best, family) if label == TUNED else (label, label, ev, None, family)
         for label in labels
     ]
     fill(rows, evaluation[:1], study.workers)
@@ -350,7 +279,7 @@ def run_family(study: Study, family: Family) -> list[str]:
         trials=trials,
         training={m: seen[m] for m in references},
         evaluation={
-            label: rows.of(label, study.evaluation)
+            label: rows.of(label, ev)
             for label in sorted(labels, key=lambda label: label != TUNED)  # tuned: the reference
         },
     )

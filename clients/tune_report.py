@@ -11,11 +11,11 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import msgspec
 
-from qgdm_bench.tune_space import Family, quantum_override
+from qgdm_bench.tune_space import Family, Study, quantum_override
 from qgdm_service.evaluation.metrics import (
     EpisodeRecord,
     exact_mcnemar,
@@ -23,9 +23,6 @@ from qgdm_service.evaluation.metrics import (
     wilson_interval,
 )
 from qgdm_service.frontend.measures import COLLISION, SUCCESS
-
-if TYPE_CHECKING:
-    from qgdm_bench.tune import Study
 
 SEARCH_STEM = "search"
 BEST_ROWS = 8
@@ -129,7 +126,7 @@ def write_report(
     ``training``: the reference methods' rows on the training seeds; ``evaluation``: every
     label's rows on the evaluation seeds, the tuned circuit first.
     """
-    tr, ev = study.training, study.evaluation
+    tr, ev = study.training_of(family), study.evaluation_of(family)
     n = len(tr)
     ties = sum(t["score"] == trials[0]["score"] for t in trials)
     shared = {label: sum("shared" in r for r in group) for label, group in evaluation.items()}

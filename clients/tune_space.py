@@ -1,5 +1,6 @@
-"""The search space of ``qgdm-bench tune``: a trial's parameters as a qgdm-g circuit, and the
-in-process deciders that play a circuit (or ``params.eu``) in an episode.
+"""The study file of ``qgdm-bench tune`` and its search space: the file read and checked, a
+trial's parameters as a qgdm-g circuit, and the in-process deciders that play a circuit (or
+``params.eu``) in an episode.
 
 A family's circuits: gamma in [0, π/2], one operator per player from {H, X, Y, Z, I} or
 U(theta), psi_0 the equal superposition or one basis state, the read-out encoding where some
@@ -10,8 +11,10 @@ the first players' part of the circuit.
 from __future__ import annotations
 
 import math
+import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import msgspec
@@ -29,11 +32,14 @@ class StudyError(ValueError):
 
 @dataclass(frozen=True)
 class Family:
-    """One scenario family: its scenario, its game shape (players x actions) and trials."""
+    """One scenario family: its scenario, its game shape (players x actions), trials and, for an
+    expensive scenario, fewer training / evaluation episodes than the study's (None: as many)."""
 
     scenario: str
     shape: tuple[int, ...]
     trials: int
+    training_episodes: int | None = None
+    evaluation_episodes: int | None = None
 
     @property
     def qubits(self) -> tuple[int, ...]:
@@ -128,3 +134,94 @@ def eu_decider(eu: str) -> Callable[[WorldState], DecisionMsg]:
         return decide(msgspec.structs.replace(state, params={**state.params, "eu": eu}))
 
     return decide_with
+
+
+@dataclass(frozen=True)
+class Study:
+    """A study file, read and checked."""
+
+    output: Path
+    base_method: str
+    baselines: tuple[str, ...]
+    compare: tuple[str, ...]
+    """Methods played beside the tuned circuit; ``method/conditional``: with ``params.eu``."""
+    training: range
+    evaluation: range
+    families: tuple[Family, ...]
+    sampler_seed: int
+    workers: int
+
+    def training_of(self, family: Family) -> range:
+        """The training seeds of ``family`` (the first of the study's)."""
+        return self.training[: family.training_episodes or len(self.training)]
+
+    def evaluation_of(self, family: Family) -> range:
+        """The evaluation seeds of ``family`` (the first of the study's)."""
+        return self.evaluation[: family.evaluation_episodes or len(self.evaluation)]
+
+
+def read_study(path: Path) -> Study:
+    """The study in ``path`` (StudyError on a missing key, a bad value or overlapping seeds)."""
+    try:
+        raw = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise StudyError(f"{path}: {exc}") from None
+    try:
+        training = range(
+            raw["training"]["seed"], raw["training"]["seed"] + raw["training"]["episodes"]
+        )
+        evaluation = range(
+            raw["evaluation"]["seed"], raw["evaluation"]["seed"] + raw["evaluation"]["episodes"]
+        )
+        families = tuple(
+            Family(
+                f["scenario"],
+                tuple(f["shape"]),
+                int(f.get("trials", raw.get("trials", 20))),
+                f.get("training_episodes"),
+                f.get("evaluation_episodes"),
+            )
+            for f in raw["family"]
+        )
+        study = Study(
+            output=Path(raw["output"]),
+            base_method=raw.get("base_method", "qgdm-g"),
+            baselines=tuple(raw["baselines"]),
+            compare=tuple(raw["compare"]),
+            training=training,
+            evaluation=evaluation,
+            families=families,
+            sampler_seed=int(raw.get("sampler_seed", 0)),
+            workers=int(raw.get("workers", 1)),
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise StudyError(f"{path}: missing or bad key {exc}") from None
+    from qgdm_service.engine.pipeline import EU_MODES
+    from qgdm_service.world.methods import METHODS, QUANTUM_METHODS
+
+    unknown = sorted(
+        entry
+        for entry in {*study.baselines, *study.compare}
+        if split_entry(entry)[0] not in METHODS or split_entry(entry)[1] not in EU_MODES
+    )
+    if unknown or study.base_method not in QUANTUM_METHODS:
+        raise StudyError(
+            f"{path}: base_method must be one of {', '.join(QUANTUM_METHODS)} and baselines /"
+            " compare known methods (method/conditional: with eu = conditional); unknown:"
+            f" {', '.join(unknown) or study.base_method}"
+        )
+    if not training or not evaluation:
+        raise StudyError(f"{path}: training and evaluation need at least one episode each")
+    for f in families:
+        for count, seeds in ((f.training_episodes, training), (f.evaluation_episodes, evaluation)):
+            if count is not None and not 0 < count <= len(seeds):
+                raise StudyError(
+                    f"{path}: {f.scenario} may play 1 to {len(seeds)} of the study's episodes"
+                    f" of a stage, not {count}"
+                )
+    if max(training.start, evaluation.start) < min(training.stop, evaluation.stop):
+        raise StudyError(
+            f"{path}: training seeds {training.start}-{training.stop - 1} overlap evaluation"
+            f" seeds {evaluation.start}-{evaluation.stop - 1}"
+        )
+    return study

@@ -57,6 +57,19 @@ def test_an_unknown_method_or_eu_mode_is_refused(tmp_path):
             read_study(tmp_path / "s.toml")
 
 
+def test_a_family_may_play_the_first_episodes_only(tmp_path):
+    study = read_study(STUDY)
+    highway = next(f for f in study.families if f.scenario == "highway")
+    assert study.training_of(highway) == study.training[: highway.training_episodes]
+    assert len(study.evaluation_of(highway)) == highway.evaluation_episodes < 1000
+    merge = next(f for f in study.families if f.scenario == "merge-3p")
+    assert study.evaluation_of(merge) == study.evaluation
+    text = STUDY.read_text().replace("evaluation_episodes = 200", "evaluation_episodes = 5000")
+    (tmp_path / "s.toml").write_text(text)
+    with pytest.raises(StudyError, match="highway may play 1 to 1000"):
+        read_study(tmp_path / "s.toml")
+
+
 def test_a_missing_key_is_named(tmp_path):
     (tmp_path / "s.toml").write_text('output = "x"\n')
     with pytest.raises(StudyError, match="missing or bad key"):
