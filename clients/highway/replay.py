@@ -65,6 +65,7 @@ def run_settings(run: Path, record: EpisodeRecord) -> RunSettings:
         seed=record.seed - record.episode,
         simulation_frequency=identity.get("simulation_frequency"),
         policy_frequency=identity.get("policy_frequency"),
+        time_limit=identity.get("time_limit"),
     )
 
 

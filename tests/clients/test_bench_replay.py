@@ -63,3 +63,15 @@ def test_what_cannot_be_replayed_is_one_readable_line(run_dir, tmp_path, capsys,
     assert _replay(run_dir, tmp_path / name, episode) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_run_with_its_own_time_limit_is_replayed_with_it(tmp_path, capsys):
+    out = tmp_path / "short"
+    args = ["run", "--in-process", "--scenario", "roundabout-3p", "--method", "qgdm-g",
+            "--episodes", "1", "--seed", "4", "--time-limit", "4",
+            "--quiet", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    assert "timeout" in (out / "episodes.csv").read_text()  # ended by the 4 s limit, not at 30 s
+    assert main(["replay", str(out), "--scenario", "roundabout-3p", "--method", "qgdm-g",
+                 "--episode", "0", "--out", str(tmp_path / "ep.gif")]) == 0  # fmt: skip
+    assert "same outcome as stored" in capsys.readouterr().out
