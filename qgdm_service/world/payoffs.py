@@ -139,28 +139,31 @@ def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
         # Two phases: the entry acceleration until half the lane change, then ``accel``.
         entry = [a.accel if a.entry_accel is None else a.entry_accel for a in flat] + others
         table = np.array(
-            [accels, lateral, _halves(accels), _floors(accels), entry, _halves(entry),
-             _stop_times(start_speed, entry)]
+            [_halves(entry), entry, _stop_times(start_speed, entry), _halves(accels), accels,
+             _floors(accels), lateral]
         )  # fmt: skip
-        accel, lateral_move, half_accel, floor, entry_accel, half_entry, entry_stop = table
-        x, v = _advance(x0, v0, entry_accel, half_entry, entry_stop, entry_time)
+        x, v = _advance(x0, v0, table[0:2], table[2], entry_time)
+        accel, floor, lateral_move = table[4:7]
         stop = np.where(accel < 0.0, v / floor, np.inf)
-        x, v = _advance(x, v, accel, half_accel, stop, rest_time)
+        x, v = _advance(x, v, table[3:5], stop, rest_time)
     else:
-        table = np.array([accels, lateral, _halves(accels), _stop_times(start_speed, accels)])
-        accel, lateral_move, half_accel, stop = table
-        x, v = _advance(x0, v0, accel, half_accel, stop, t)
+        table = np.array([_halves(accels), accels, _stop_times(start_speed, accels), lateral])
+        x, v = _advance(x0, v0, table[0:2], table[2], t)
+        lateral_move = table[3]
     y = y0 + share * lateral_move
     if game.scenario == "roundabout":  # an approach-road vehicle is on the ring past x = 0
         y[(lane < 0.0) & (x + 0.5 * length >= 0.0)] = 0.0
     # Half the summed lengths and widths of each (row, player row) pair, (2, R, m).
     half = 0.5 * (columns[3:5, :, None] + columns[3:5, None, :m])
     dx = x[:, :, None] - x[:, None, :m]  # (K+1, R, m): row j ahead of player row i if > 0
+    distance = np.abs(dx)
     crossed = dx[1:] * dx[:-1] < 0.0  # (K, R, m): they passed each other between two samples
-    safety = _pair_safety(dx, crossed, y, v, half, m, params)  # (R, m)
+    safety = _pair_safety(dx, distance, crossed, y, v, half, m, params)  # (R, m)
     shifts = [a.lane_shift for a in flat]
     if any(shifts):
-        _alongside(safety, dx[:during], crossed[: during - 1], lane, shifts, half[0])
+        beside = _alongside(distance[:during], crossed[: during - 1], lane, shifts, half[0])
+        np.putmask(safety, beside, 0.0)
+        np.putmask(safety[:m], beside[:m].T, 0.0)  # both ways between lane changers
     # Player i's safety in a profile: worst of its row against traffic and the others' rows
     # (a row against itself scores 1; rows of one player never meet in a profile).
     between = safety.take(pairs).min(axis=0)
@@ -223,21 +226,20 @@ def _stop_times(speeds: list[float], accels: list[float]) -> list[float]:
 
 
 def _advance(
-    x0: np.ndarray,
-    v0: np.ndarray,
-    accel: np.ndarray,
-    half_accel: np.ndarray,
-    stop: np.ndarray,
-    t: np.ndarray,
+    x0: np.ndarray, v0: np.ndarray, rates: np.ndarray, stop: np.ndarray, t: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Position and speed after holding ``accel`` for ``t`` from ``(x0, v0)`` (speed >= 0);
-    ``half_accel`` is ``accel / 2``, ``stop`` the time each row would stop braking."""
+    """Position and speed after holding an acceleration for ``t`` from ``(x0, v0)`` (speed >= 0);
+    ``rates`` is half the acceleration and the acceleration, ``(2, R)``, ``stop`` the time each
+    row would stop braking. Both rates in one product: ``v0 + a t / 2`` and ``v0 + a t``."""
     te = np.minimum(t, stop)  # time spent moving
-    return x0 + te * (v0 + half_accel * te), np.maximum(v0 + accel * te, 0.0)
+    speeds = rates[:, None, :] * te
+    speeds += v0
+    return x0 + te * speeds[0], np.maximum(speeds[1], 0.0)
 
 
 def _pair_safety(
     dx: np.ndarray,
+    distance: np.ndarray,
     crossed: np.ndarray,
     y: np.ndarray,
     v: np.ndarray,
@@ -247,13 +249,14 @@ def _pair_safety(
 ) -> np.ndarray:
     """Worst pair score over the horizon of every row against each player row ``(R, m)``.
 
-    ``dx``: each row's position minus each player row's, per sample; ``crossed``: whether they
+    ``dx``: each row's position minus each player row's, per sample, ``distance`` its absolute
+    value; ``crossed``: whether they
     passed each other between two samples; ``half``: half the summed lengths and widths of each
     pair. Vehicles not overlapping laterally score 1, and so does a row against itself.
     """
     overlap = np.abs(y[:, :, None] - y[:, None, :m]) < half[1]
     later = dx[1:]
-    gap = np.maximum(np.abs(later) - half[0], 0.0)
+    gap = np.maximum(distance[1:] - half[0], 0.0)
     # Passing through each other between two samples is a collision too.
     np.putmask(gap, crossed & overlap[:-1], 0.0)
     v_j = v[1:, :, None]
@@ -270,29 +273,26 @@ def _pair_safety(
 
 
 def _alongside(
-    safety: np.ndarray,
-    dx: np.ndarray,
+    distance: np.ndarray,
     crossed: np.ndarray,
     lane: np.ndarray,
     shifts: list[int],
     half_length: np.ndarray,
-) -> None:
-    """Score 0 (both ways) each lane changer against every row starting in its target lane that
-    is beside it at some time of the lane change: their lengths overlap at a sample (``dx``,
-    the samples within the lane change) or they pass each other between two (``crossed``).
+) -> np.ndarray:
+    """Which rows each lane changer (player row) is beside in its target lane during the lane
+    change, ``(R, m)``: rows starting in its target lane whose lengths overlap its own at a
+    sample (``distance``, the samples within the lane change) or that pass it between two
+    (``crossed``). Such a pair scores 0, both ways.
 
     However fast the front end moves a vehicle sideways, and however it turns it, a lane
     change next to a vehicle of the target lane is a collision.
     """
-    m = len(shifts)
-    for i, shift in enumerate(shifts):
-        if not shift:
-            continue
-        beside = (np.abs(dx[:, :, i]) < half_length[:, i]).any(axis=0)  # (R,)
-        beside |= crossed[:, :, i].any(axis=0)
-        beside &= lane == lane[i] + shift
-        safety[beside, i] = 0.0
-        safety[i, np.flatnonzero(beside[:m])] = 0.0
+    lanes = lane.tolist()
+    target = [lanes[i] + shift if shift else math.nan for i, shift in enumerate(shifts)]
+    beside = (distance < half_length).any(axis=0)
+    beside |= crossed.any(axis=0)
+    beside &= lane[:, None] == target  # NaN: a row that keeps its lane is beside nobody
+    return beside
 
 
 def resources(game: ScenarioGame, params: Params) -> Resources:
