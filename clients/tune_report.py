@@ -23,6 +23,7 @@ from qgdm_service.evaluation.metrics import (
     wilson_interval,
 )
 from qgdm_service.frontend.measures import COLLISION, SUCCESS
+from qgdm_service.world.methods import ADAPTIVE_METHODS
 
 SEARCH_STEM = "search"
 BEST_ROWS = 8
@@ -69,6 +70,12 @@ def summary(rows: Sequence[tuple[str, Sequence[Mapping]]]) -> list[str]:
             f" {paired[0]} | {paired[1]} |"
         )
     return lines
+
+
+def against(label: str, evaluation: Mapping[str, Sequence[Mapping]]) -> list[str]:
+    """The evaluation table with ``label`` first: every other method paired against it."""
+    rows = [(label, evaluation[label])] + [(m, g) for m, g in evaluation.items() if m != label]
+    return [f"{label} against each (McNemar: against {label}):", "", *summary(rows), ""]
 
 
 def circuit_text(config: Mapping[str, Any], family: Family) -> tuple[str, str, str, str]:
@@ -151,10 +158,11 @@ def write_report(
         f"tuned = {study.base_method} with params.quantum ="
         f" `{json.dumps(quantum_override(trials[0]['config'], family, family.shape))}`",
         "",
-        "Evaluation seeds:",
+        "Evaluation seeds (McNemar: against the tuned circuit):",
         "",
         *summary(list(evaluation.items())),
         "",
+        *(line for m in evaluation if m in ADAPTIVE_METHODS for line in against(m, evaluation)),
         "Episodes in which the base method never reached step 3 are played once and shared by"
         " every game method (steps 1 and 2 do not depend on the probability source): "
         + ", ".join(f"{label} {k}" for label, k in shared.items() if k),

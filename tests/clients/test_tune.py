@@ -14,7 +14,7 @@ import pytest
 
 from qgdm_bench.highway.scenarios import SCENARIOS
 from qgdm_bench.tune import Rows, add_parser, play, reached_step_3, read_study, score, share
-from qgdm_bench.tune_report import best_table, training_front
+from qgdm_bench.tune_report import against, best_table, training_front
 from qgdm_bench.tune_space import (
     Family,
     StudyError,
@@ -228,3 +228,13 @@ def test_the_best_table_lists_the_best_and_the_training_front():
         in (table[2])
     )
     assert "\\|110⟩" in table[2] and "equal superposition" in table[3]
+
+
+def test_the_adaptive_table_pairs_every_method_against_it():
+    outcomes = {"tuned": ["success", "collision", "success"], "qgdm-a": ["success"] * 3,
+                "cg-ms": ["timeout", "success", "success"]}  # fmt: skip
+    evaluation = {m: [{"outcome": o} for o in group] for m, group in outcomes.items()}
+    lines = against("qgdm-a", evaluation)
+    assert lines[0].startswith("qgdm-a against each") and lines[4].startswith("| qgdm-a | 3 |")
+    assert "| tuned | 3 | 1 |" in lines[5] and "0 / 1, p = 1 | 1 / 0, p = 1 |" in lines[5]
+    assert "| cg-ms | 3 | 0 |" in lines[6] and "0 / 0, p = 1 | 1 / 0, p = 1 |" in lines[6]
