@@ -275,25 +275,43 @@ def table_file(campaign: Campaign, table: Mapping[str, str], report: Mapping) ->
     }
 
 
-def run(campaign: Campaign) -> dict:
-    """Learn every family in turn, writing the table file after each; returns the file."""
+def run(campaign: Campaign, families: tuple[str, ...] | None = None) -> dict:
+    """Learn the campaign's ``families`` (default: all) in turn, writing the table file after
+    each; returns the file. Entries of other scenarios already in the file are kept, so runs of
+    disjoint scenarios (merge, roundabout) may share one table."""
     from multiprocessing import get_context
-
-    from qgdm_service.world.adaptive import parse_table
 
     table: dict[str, str] = {}
     frozen: set[str] = set()
     report: dict[str, dict] = {}
     data: dict = {}
     with ProcessPoolExecutor(campaign.workers, mp_context=get_context("spawn")) as pool:
-        for scenario in campaign.families:
+        for scenario in families or campaign.families:
             report[scenario] = learn_family(campaign, scenario, table, frozen, pool)
-            data = table_file(campaign, table, report)
-            parse_table(data)  # the file validates before it is written
-            campaign.table.parent.mkdir(parents=True, exist_ok=True)
-            campaign.table.write_text(json.dumps(data, indent=1) + "\n")
+            data = write_table(campaign, table, report)
             print(f"{scenario}: table written to {campaign.table} ({len(table)} contexts)",
                   flush=True)  # fmt: skip
+    return data
+
+
+def write_table(campaign: Campaign, table: Mapping[str, str], report: Mapping) -> dict:
+    """Write ``table`` (validated first) with the file's entries of scenarios not in ``report``."""
+    from qgdm_service.world.adaptive import TableError, load_table, parse_table
+
+    mine = {family.split("-")[0] for family in report}
+    table, report = dict(table), dict(report)
+    try:
+        kept = load_table(campaign.table) if campaign.table.exists() else None
+    except TableError:
+        kept = None
+    if kept is not None and {k: list(v) for k, v in kept.edges.items()} == campaign.edges:
+        old = json.loads(campaign.table.read_text())
+        table |= {k: n for k, n in kept.names.items() if k.split(":")[0] not in mine}
+        report = {f: r for f, r in old["training"]["families"].items() if f not in report} | report
+    data = table_file(campaign, table, report)
+    parse_table(data)
+    campaign.table.parent.mkdir(parents=True, exist_ok=True)
+    campaign.table.write_text(json.dumps(data, indent=1) + "\n")
     return data
 
 
@@ -301,6 +319,7 @@ def add_parser(sub: Any) -> None:
     """Register ``qgdm-bench adapt`` on the sub-command parsers of qgdm-bench."""
     adapt = sub.add_parser("adapt", help="learn qgdm-a's circuit per game context, resumable")
     adapt.add_argument("campaign", help="campaign file (campaigns/adaptive.toml)")
+    adapt.add_argument("--family", default="all", help="comma-separated families of the file")
     adapt.set_defaults(func=main)
 
 
@@ -309,7 +328,13 @@ def main(args: Any) -> int:
     from qgdm_service.frontend.errors import fail
 
     try:
-        run(read_campaign(Path(args.campaign)))
+        campaign = read_campaign(Path(args.campaign))
+        wanted = campaign.families if args.family == "all" else tuple(args.family.split(","))
+        unknown = sorted(set(wanted) - set(campaign.families))
+        if unknown:
+            raise StudyError(f"unknown family {', '.join(unknown)}; the file has"
+                             f" {', '.join(campaign.families)}")  # fmt: skip
+        run(campaign, tuple(f for f in campaign.families if f in wanted))
     except StudyError as exc:
         return fail("qgdm-bench", "adapt", exc)
     return 0

@@ -1,0 +1,108 @@
+"""qgdm-bench adapt: a tiny real training run writes a valid table and resumes; the campaign
+file is checked (no evaluation seeds); the candidates are circuits of the paper's family."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from qgdm_bench.adapt import candidate_circuits, read_campaign, run
+from qgdm_bench.tune_space import StudyError
+from qgdm_service.engine.sources import circuit_spec
+from qgdm_service.world.adaptive import load_table
+
+CAMPAIGN = """
+output = "{out}"
+table = "{table}"
+baselines = ["cg-ms"]
+margin = 0.0
+families = ["roundabout-2p"]
+workers = 1
+[edges]
+go_vs_go = [0.2, 0.4, 0.6]
+go_worst = [0.3]
+[training]
+seed = {seed}
+episodes = {episodes}
+"""
+
+
+def campaign_file(tmp_path: Path, seed: int = 100000, episodes: int = 3, **extra) -> Path:
+    path = tmp_path / "adapt.toml"
+    text = CAMPAIGN.format(out=tmp_path / "out", table=tmp_path / "table.json", seed=seed,
+                           episodes=episodes)  # fmt: skip
+    path.write_text(text + "".join(f"{k} = {json.dumps(v)}\n" for k, v in extra.items()))
+    return path
+
+
+MERGE_CONTEXT = "merge:2x2x2:go_vs_go0,go_worst0"
+
+
+def test_a_tiny_training_run_writes_a_valid_table_and_resumes(tmp_path, capsys):
+    campaign = read_campaign(campaign_file(tmp_path))
+    merge = {"name": "yield-1", "quantum": candidate_circuits(3)["yield-1"]}
+    merge_report = {"seeds": [1, 2]}
+    campaign.table.write_text(json.dumps({  # a merge run's table: kept beside this one's
+        "format": "qgdm-a", "version": 1, "edges": campaign.edges,
+        "table": {MERGE_CONTEXT: merge}, "training": {"families": {"merge-3p": merge_report}},
+    }))  # fmt: skip
+    data = run(campaign)
+    table = load_table(campaign.table)
+    assert json.loads(campaign.table.read_text()) == data
+    assert set(table.circuits) == set(data["table"]) and data["table"][MERGE_CONTEXT] == merge
+    assert data["training"]["families"]["merge-3p"] == merge_report
+    assert all(k == MERGE_CONTEXT or k.startswith("roundabout:2x2:") for k in data["table"])
+    report = data["training"]["families"]["roundabout-2p"]
+    assert report["seeds"] == [100000, 100002] and set(report["baselines"]) == {"cg-ms"}
+    assert report["contexts"] and all(n >= 1 for n in report["contexts"].values())
+    episodes = campaign.output / "roundabout-2p" / "episodes.jsonl"
+    played = episodes.read_text().count("\n")
+    assert played >= 3
+    assert "roundabout-2p: table written" in capsys.readouterr().out
+    assert run(campaign) == data  # every episode kept: the rerun plays nothing new
+    assert episodes.read_text().count("\n") == played
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "words"),
+    [
+        ({"seed": 200000}, "nothing is tuned on them"),
+        ({"seed": 199999, "episodes": 2}, "training seeds"),
+        ({"episodes": 0}, "training seeds"),
+    ],
+)
+def test_a_campaign_on_evaluation_seeds_is_refused(tmp_path, kwargs, words):
+    with pytest.raises(StudyError, match=words):
+        read_campaign(campaign_file(tmp_path, **kwargs))
+
+
+def test_a_campaign_with_unknown_names_is_refused(tmp_path):
+    path = campaign_file(tmp_path)
+    path.write_text(path.read_text().replace('"roundabout-2p"', '"nowhere"'))
+    with pytest.raises(StudyError, match="nowhere"):
+        read_campaign(path)
+
+
+def test_a_campaign_missing_a_key_is_refused(tmp_path):
+    path = campaign_file(tmp_path)
+    path.write_text(path.read_text().replace('baselines = ["cg-ms"]\n', ""))
+    with pytest.raises(StudyError, match="baselines"):
+        read_campaign(path)
+
+
+@pytest.mark.parametrize("players", [2, 3])
+def test_the_candidates_are_the_preset_and_circuits_of_the_paper_family(players):
+    candidates = candidate_circuits(players)
+    assert candidates["preset"] is None
+    shape = (2,) * players
+    for name, quantum in candidates.items():
+        if quantum is None:
+            continue
+        spec = circuit_spec("qgdm-g", shape, quantum)
+        spec.check_shape(shape)
+        ego = spec.operators[0].theta
+        if name.startswith("yield-"):  # U(theta) on |0>: the ego yields with sin^2(theta / 2)
+            assert math.sin(ego / 2) ** 2 == pytest.approx(float(name.removeprefix("yield-")))
