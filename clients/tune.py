@@ -244,10 +244,11 @@ def search(
     return trials
 
 
-def run_family(study: Study, family: Family) -> list[str]:
+def run_family(study: Study, family: Family, play: bool = True) -> list[str]:
     """Baselines on the training seeds, the search, the best circuit on the evaluation seeds;
     the base method is played first on both, and every other game method shares its episodes
-    that never reached step 3 (:func:`share`)."""
+    that never reached step 3 (:func:`share`). ``play=False``: the report of what is kept
+    (a method not played on every evaluation seed is left out and named)."""
     folder = study.output / family.scenario
     folder.mkdir(parents=True, exist_ok=True)
     rows = Rows(folder / "episodes.jsonl")
@@ -255,33 +256,51 @@ def run_family(study: Study, family: Family) -> list[str]:
     references = dict.fromkeys((base, *study.baselines))  # the untuned one too
     train, ev = study.training_of(family), study.evaluation_of(family)
     training = [(f"train:{m}", m, train, None, family) for m in references]
-    fill(rows, training[:1], study.workers)
-    fill(rows, training[1:], study.workers, reference=f"train:{base}")
-    seen = {m: rows.of(f"train:{m}", train) for m in references}
+    if play:
+        fill(rows, training[:1], study.workers)
+        fill(rows, training[1:], study.workers, reference=f"train:{base}")
+    elif not (folder / "trials.json").exists():
+        raise StudyError(f"{family.scenario}: no finished search in {folder} to report")
+    try:
+        seen = {m: rows.of(f"train:{m}", train) for m in references}
+    except KeyError:
+        raise StudyError(f"{family.scenario}: the references' training episodes are not all"
+                         " played") from None  # fmt: skip
     bound = min(rates(seen[m])[0] for m in study.baselines)
-    trials = search(study, family, folder, bound, seen[base])
-    if not trials:
-        raise StudyError(f"{family.scenario}: no trial finished")
-    (folder / "trials.json").write_text(json.dumps({"bound": bound, "trials": trials}, indent=1))
+    if play:
+        trials = search(study, family, folder, bound, seen[base])
+        if not trials:
+            raise StudyError(f"{family.scenario}: no trial finished")
+        (folder / "trials.json").write_text(
+            json.dumps({"bound": bound, "trials": trials}, indent=1)
+        )
+    else:
+        trials = json.loads((folder / "trials.json").read_text())["trials"]
     best = trials[0]["config"]
     labels = list(dict.fromkeys((base, TUNED, *study.compare)))
     evaluation = [
         (label, base, ev, best, family) if label == TUNED else (label, label, ev, None, family)
         for label in labels
     ]
-    fill(rows, evaluation[:1], study.workers)
-    fill(rows, evaluation[1:], study.workers, reference=base)
+    if play:
+        fill(rows, evaluation[:1], study.workers)
+        fill(rows, evaluation[1:], study.workers, reference=base)
+    done = [job[0] for job in evaluation if not rows.missing(job[0], ev, job[3])]
+    if TUNED not in done:
+        raise StudyError(f"{family.scenario}: the tuned circuit is not played on every"
+                         " evaluation seed yet")  # fmt: skip
     return write_report(
         folder,
         family,
         study,
         bound=bound,
         trials=trials,
-        training={m: seen[m] for m in references},
+        training=seen,
         evaluation={
             label: rows.of(label, ev)
-            for label in sorted(labels, key=lambda label: label != TUNED)  # tuned: the reference
+            for label in sorted(done, key=lambda label: label != TUNED)  # tuned: the reference
         },
+        missing=[label for label in labels if label not in done],
     )
 
 
@@ -292,6 +311,11 @@ def add_parser(sub: Any) -> None:
     )
     tune.add_argument("study", help="study file (campaigns/study.toml)")
     tune.add_argument("--family", default="all", help="comma-separated scenarios of the file")
+    tune.add_argument(
+        "--report",
+        action="store_true",
+        help="only write the summaries and figures of what is kept (plays nothing)",
+    )
     tune.set_defaults(func=main)
 
 
@@ -312,6 +336,14 @@ def main(args: Any) -> int:
             )
     except StudyError as exc:
         return fail("qgdm-bench", "tune", exc)
+    if args.report:
+        try:
+            for family in study.families:
+                if family.scenario in wanted:
+                    print("\n".join(run_family(study, family, play=False)), flush=True)
+        except StudyError as exc:
+            return fail("qgdm-bench", "tune", exc)
+        return 0
     try:
         import optuna  # noqa: F401
         import ray

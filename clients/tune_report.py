@@ -127,11 +127,13 @@ def write_report(
     trials: Sequence[Mapping],
     training: Mapping[str, Sequence[Mapping]],
     evaluation: Mapping[str, Sequence[Mapping]],
+    missing: Sequence[str] = (),
 ) -> list[str]:
     """Write ``summary.md`` and the figures of one family into ``folder``; the summary's lines.
 
     ``training``: the reference methods' rows on the training seeds; ``evaluation``: every
-    label's rows on the evaluation seeds, the tuned circuit first.
+    label's rows on the evaluation seeds, the tuned circuit first; ``missing``: the labels not
+    played on every evaluation seed (named, left out).
     """
     tr, ev = study.training_of(family), study.evaluation_of(family)
     n = len(tr)
@@ -162,6 +164,11 @@ def write_report(
         "",
         *summary(list(evaluation.items())),
         "",
+        *(
+            [f"Not played on every evaluation seed (left out): {', '.join(missing)}", ""]
+            if missing
+            else []
+        ),
         *(line for m in evaluation if m in ADAPTIVE_METHODS for line in against(m, evaluation)),
         "Episodes in which the base method never reached step 3 are played once and shared by"
         " every game method (steps 1 and 2 do not depend on the probability source): "

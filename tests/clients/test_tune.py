@@ -170,6 +170,14 @@ shape = [2, 2]
     assert args.func(args) == 0  # everything done: nothing is played again
     assert (folder / "episodes.jsonl").read_text().splitlines() == rows
     assert "| qgdm-g/conditional | 1 |" in capsys.readouterr().out
+    kept = [line for line in rows if json.loads(line)["label"] != "qgdm-g/conditional"]
+    (folder / "episodes.jsonl").write_text("\n".join(kept) + "\n")
+    report = parser.parse_args(["tune", str(tmp_path / "s.toml"), "--report"])
+    assert report.func(report) == 0  # plays nothing: the unplayed method is named, left out
+    assert (folder / "episodes.jsonl").read_text().splitlines() == kept
+    summary = (folder / "summary.md").read_text()
+    assert "| tuned | 1 |" in summary and "| qgdm-g/conditional |" not in summary
+    assert "(left out): qgdm-g/conditional" in summary
 
 
 TIMING = ("decision_ms", "decision_p50_ms", "decision_p99_ms", "wall_s", "method")
