@@ -248,7 +248,8 @@ def run_family(study: Study, family: Family, play: bool = True) -> list[str]:
     """Baselines on the training seeds, the search, the best circuit on the evaluation seeds;
     the base method is played first on both, and every other game method shares its episodes
     that never reached step 3 (:func:`share`). ``play=False``: the report of what is kept
-    (a method not played on every evaluation seed is left out and named)."""
+    (a method not played on every evaluation seed is left out and named; without the tuned
+    circuit's evaluation, the search alone)."""
     folder = study.output / family.scenario
     folder.mkdir(parents=True, exist_ok=True)
     rows = Rows(folder / "episodes.jsonl")
@@ -286,9 +287,8 @@ def run_family(study: Study, family: Family, play: bool = True) -> list[str]:
         fill(rows, evaluation[:1], study.workers)
         fill(rows, evaluation[1:], study.workers, reference=base)
     done = [job[0] for job in evaluation if not rows.missing(job[0], ev, job[3])]
-    if TUNED not in done:
-        raise StudyError(f"{family.scenario}: the tuned circuit is not played on every"
-                         " evaluation seed yet")  # fmt: skip
+    if TUNED not in done:  # a search without its evaluation yet: its report only
+        done = []
     return write_report(
         folder,
         family,

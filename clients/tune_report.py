@@ -72,6 +72,27 @@ def summary(rows: Sequence[tuple[str, Sequence[Mapping]]]) -> list[str]:
     return lines
 
 
+def evaluated(evaluation: Mapping[str, Sequence[Mapping]], missing: Sequence[str]) -> list[str]:
+    """The evaluation part of the summary: every method against the tuned circuit, against
+    qgdm-a where it is evaluated, the methods left out, the shared episodes."""
+    shared = {label: sum("shared" in r for r in group) for label, group in evaluation.items()}
+    return [
+        "Evaluation seeds (McNemar: against the tuned circuit):",
+        "",
+        *summary(list(evaluation.items())),
+        "",
+        *(
+            [f"Not played on every evaluation seed (left out): {', '.join(missing)}", ""]
+            if missing
+            else []
+        ),
+        *(line for m in evaluation if m in ADAPTIVE_METHODS for line in against(m, evaluation)),
+        "Episodes in which the base method never reached step 3 are played once and shared by"
+        " every game method (steps 1 and 2 do not depend on the probability source): "
+        + ", ".join(f"{label} {k}" for label, k in shared.items() if k),
+    ]
+
+
 def against(label: str, evaluation: Mapping[str, Sequence[Mapping]]) -> list[str]:
     """The evaluation table with ``label`` first: every other method paired against it."""
     rows = [(label, evaluation[label])] + [(m, g) for m, g in evaluation.items() if m != label]
@@ -138,7 +159,6 @@ def write_report(
     tr, ev = study.training_of(family), study.evaluation_of(family)
     n = len(tr)
     ties = sum(t["score"] == trials[0]["score"] for t in trials)
-    shared = {label: sum("shared" in r for r in group) for label, group in evaluation.items()}
     text = [
         f"## {family.scenario}: {len(trials)} trials x {n} training episodes"
         f" (seeds {tr.start}-{tr.stop - 1}), evaluation seeds {ev.start}-{ev.stop - 1}",
@@ -151,7 +171,7 @@ def write_report(
         ),
         "",
         f"{ties} of {len(trials)} trials reach the best score ({trials[0]['score']:.3f});"
-        f" {len(training_front(trials))} distinct trials on the training Pareto front.",
+        f" {len(training_front(trials))} trials on the training Pareto front.",
         "",
         "Best circuits (training seeds; rank 1 is the one evaluated):",
         "",
@@ -160,19 +180,7 @@ def write_report(
         f"tuned = {study.base_method} with params.quantum ="
         f" `{json.dumps(quantum_override(trials[0]['config'], family, family.shape))}`",
         "",
-        "Evaluation seeds (McNemar: against the tuned circuit):",
-        "",
-        *summary(list(evaluation.items())),
-        "",
-        *(
-            [f"Not played on every evaluation seed (left out): {', '.join(missing)}", ""]
-            if missing
-            else []
-        ),
-        *(line for m in evaluation if m in ADAPTIVE_METHODS for line in against(m, evaluation)),
-        "Episodes in which the base method never reached step 3 are played once and shared by"
-        " every game method (steps 1 and 2 do not depend on the probability source): "
-        + ", ".join(f"{label} {k}" for label, k in shared.items() if k),
+        *(evaluated(evaluation, missing) if evaluation else ["Not evaluated yet."]),
     ]
     (folder / "summary.md").write_text("\n".join(text) + "\n")
     write_figures(folder, family, bound, trials, training, evaluation)
@@ -197,7 +205,7 @@ def write_figures(
         for label, group in evaluation.items()
         for row in group
     ]
-    written = write_plots(summarise(records_frame(records)), folder)
+    written = write_plots(summarise(records_frame(records)), folder) if records else []
     require("matplotlib").use("Agg")
     import matplotlib.pyplot as plt
 

@@ -178,6 +178,10 @@ shape = [2, 2]
     summary = (folder / "summary.md").read_text()
     assert "| tuned | 1 |" in summary and "| qgdm-g/conditional |" not in summary
     assert "(left out): qgdm-g/conditional" in summary
+    trained = [line for line in kept if json.loads(line)["label"].startswith("train:")]
+    (folder / "episodes.jsonl").write_text("\n".join(trained) + "\n")
+    assert report.func(report) == 0  # the search without its evaluation: reported alone
+    assert "Not evaluated yet." in (folder / "summary.md").read_text()
 
 
 TIMING = ("decision_ms", "decision_p50_ms", "decision_p99_ms", "wall_s", "method")
