@@ -9,6 +9,7 @@ front, the project's report figures).
 from __future__ import annotations
 
 import json
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -232,6 +233,11 @@ def _search_figure(
     fig, ax = plt.subplots(figsize=(6.5, 4.6), layout="constrained")
     ax.scatter([100 * t["cr"] for t in trials], [100 * t["sr"] for t in trials], s=22,
                color="#999999", alpha=0.6, label="trial (circuit)", zorder=2)  # fmt: skip
+    points = Counter((100 * t["cr"], 100 * t["sr"]) for t in trials)
+    for (x, y), k in points.items():  # circuits that played the training seeds alike
+        if k > 1:
+            ax.annotate(f"{k} trials", (x, y), xytext=(6, -10), textcoords="offset points",
+                        fontsize=7, color="#555555")  # fmt: skip
     front = sorted((100 * trials[i]["cr"], 100 * trials[i]["sr"]) for i in training_front(trials))
     ax.plot(*zip(*front, strict=True), linestyle="--", color="black", linewidth=0.8,
             drawstyle="steps-post", label="Pareto front of the trials", zorder=1)  # fmt: skip
