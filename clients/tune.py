@@ -42,6 +42,8 @@ from qgdm_service.frontend.measures import COLLISION, SUCCESS
 TUNE_HINT = "pip install 'qgdm-service[ray]' (Ray Tune and optuna)"
 TUNED = "tuned"
 """The label of the best configuration's rows in the evaluation."""
+CHUNK = 25
+"""Most episodes per task: a stopped run loses little, a long label still spreads."""
 STEP_3 = STEPS[-1]
 """The expected-utility step: the only one where the probability source or circuit plays."""
 
@@ -175,7 +177,7 @@ def fill(
         if reference is not None:
             share(rows, label, method, seeds, config, reference)
         todo = rows.missing(label, seeds, config)
-        size = max(1, math.ceil(len(todo) / (4 * workers)))
+        size = max(1, min(CHUNK, math.ceil(len(todo) / (4 * workers))))
         for start in range(0, len(todo), size):
             ref = chunk.remote(family.scenario, method, todo[start : start + size], config, family)
             pending[ref] = (label, config)
@@ -278,7 +280,7 @@ def run_family(study: Study, family: Family, play: bool = True) -> list[str]:
     else:
         trials = json.loads((folder / "trials.json").read_text())["trials"]
     best = trials[0]["config"]
-    labels = list(dict.fromkeys((base, TUNED, *study.compare)))
+    labels = list(dict.fromkeys((base, TUNED, *study.compare_of(family))))
     evaluation = [
         (label, base, ev, best, family) if label == TUNED else (label, label, ev, None, family)
         for label in labels

@@ -33,13 +33,15 @@ class StudyError(ValueError):
 @dataclass(frozen=True)
 class Family:
     """One scenario family: its scenario, its game shape (players x actions), trials and, for an
-    expensive scenario, fewer training / evaluation episodes than the study's (None: as many)."""
+    expensive scenario, fewer training / evaluation episodes or compared methods than the
+    study's (None: the study's)."""
 
     scenario: str
     shape: tuple[int, ...]
     trials: int
     training_episodes: int | None = None
     evaluation_episodes: int | None = None
+    compare: tuple[str, ...] | None = None
 
     @property
     def qubits(self) -> tuple[int, ...]:
@@ -151,6 +153,10 @@ class Study:
     sampler_seed: int
     workers: int
 
+    def compare_of(self, family: Family) -> tuple[str, ...]:
+        """The methods played beside the tuned circuit in ``family``."""
+        return self.compare if family.compare is None else family.compare
+
     def training_of(self, family: Family) -> range:
         """The training seeds of ``family`` (the first of the study's)."""
         return self.training[: family.training_episodes or len(self.training)]
@@ -180,6 +186,7 @@ def read_study(path: Path) -> Study:
                 int(f.get("trials", raw.get("trials", 20))),
                 f.get("training_episodes"),
                 f.get("evaluation_episodes"),
+                tuple(f["compare"]) if "compare" in f else None,
             )
             for f in raw["family"]
         )
@@ -201,7 +208,11 @@ def read_study(path: Path) -> Study:
 
     unknown = sorted(
         entry
-        for entry in {*study.baselines, *study.compare}
+        for entry in {
+            *study.baselines,
+            *study.compare,
+            *(e for f in families for e in f.compare or ()),
+        }
         if split_entry(entry)[0] not in METHODS or split_entry(entry)[1] not in EU_MODES
     )
     if unknown or study.base_method not in QUANTUM_METHODS:

@@ -64,6 +64,9 @@ def test_a_family_may_play_the_first_episodes_only(tmp_path):
     assert len(study.evaluation_of(highway)) == highway.evaluation_episodes < 1000
     merge = next(f for f in study.families if f.scenario == "merge-3p")
     assert study.evaluation_of(merge) == study.evaluation
+    assert study.compare_of(merge) == study.compare
+    roundabout = next(f for f in study.families if f.scenario == "roundabout-2p")
+    assert set(study.compare_of(roundabout)) < set(study.compare)
     text = STUDY.read_text().replace("evaluation_episodes = 200", "evaluation_episodes = 5000")
     (tmp_path / "s.toml").write_text(text)
     with pytest.raises(StudyError, match="highway may play 1 to 1000"):
