@@ -53,15 +53,15 @@ class Frame:
         so ring vehicles whose rear has passed that point are on it too. Ties: the first in
         frame order.
         """
-        here, lanes, length = self.x[index], self.lane, self.length
+        here, length = self.x[index], self.length
         best, nearest = (math.inf if ahead else -math.inf), None
-        for j, xj in enumerate(self.x):
-            if j == index:
-                continue
-            on_path = lanes[j] == lane or (
-                joins_ring and lanes[j] == 0 and xj - 0.5 * length[j] >= 0.0
-            )
-            if on_path and (here < xj < best if ahead else best < xj <= here):
+        # Nearer than the best so far first: most vehicles fail that test.
+        for j, (xj, lane_j) in enumerate(zip(self.x, self.lane, strict=True)):
+            if (
+                (here < xj < best if ahead else best < xj <= here)
+                and j != index
+                and (lane_j == lane or (joins_ring and lane_j == 0 and xj - 0.5 * length[j] >= 0.0))
+            ):
                 best, nearest = xj, j
         return nearest
 

@@ -182,15 +182,16 @@ def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
     long_share = 1.0 - LATERAL_COMFORT_SHARE
     entry = game.entry_distance
     apriori = game.apriori_lanes
+    w_sum = w_c + w_e + w_n  # the denominator's first terms, in its order of summation
     terms = []
     for i, action, speed, moved, lane_now in zip(
         owner_list, flat, mean_speed, progress, lanes, strict=True
     ):
-        own_accel = action.accel
+        own_accel, shift = action.accel, action.lane_shift
         comfort = (
             1.0
             - long_share * min(abs(own_accel) / comfort_accel, 1.0)
-            - LATERAL_COMFORT_SHARE * min(abs(action.lane_shift), 1)
+            - LATERAL_COMFORT_SHARE * min(abs(shift), 1)
         )
         efficiency = 1.0 - min(abs(speed - desired) / desired, 1.0)
         energy = 1.0 - min(max(own_accel, 0.0) * speed / energy_power, 1.0)
@@ -199,10 +200,10 @@ def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
         elif apriori[i] is None:
             objective = 1.0
         else:
-            objective = float(lane_now + action.lane_shift == apriori[i])
+            objective = float(lane_now + shift == apriori[i])
         weight_o = ego_w_o if i == 0 else w_o
         value = (w_c * comfort + w_e * efficiency + w_n * energy + weight_o * objective) / (
-            w_c + w_e + w_n + weight_o
+            w_sum + weight_o
         )
         terms.append((comfort, efficiency, objective, energy, weight_o, value))
     return _Rows(between, rows, terms)
@@ -289,8 +290,9 @@ def _alongside(
     """
     lanes = lane.tolist()
     target = [lanes[i] + shift if shift else math.nan for i, shift in enumerate(shifts)]
-    beside = (distance < half_length).any(axis=0)
-    beside |= crossed.any(axis=0)
+    beside = distance < half_length
+    beside[:-1] |= crossed  # one reduction over the samples for both
+    beside = beside.any(axis=0)
     beside &= lane[:, None] == target  # NaN: a row that keeps its lane is beside nobody
     return beside
 

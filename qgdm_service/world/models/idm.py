@@ -43,19 +43,19 @@ def traffic_accels(frame: Frame, first: int, idm: IdmParams) -> list[float]:
 
     Never faster than now (a queue is not assumed to clear); standing obstacles stay.
     """
-    x, v, length, lane = frame.x, frame.speed, frame.length, frame.lane
+    x, v, length = frame.x, frame.speed, frame.length
     # By lane, then along the road, then frame order: a vehicle's leader comes next.
-    order = sorted(zip(lane, x, range(len(x)), strict=True))
-    s0, headway, a = idm.s0, idm.T, idm.a
+    order = sorted(zip(frame.lane, x, range(len(x)), strict=True))
+    s0, headway, a, v0 = idm.s0, idm.T, idm.a, idm.v0
     scale = 2.0 * math.sqrt(a * idm.b)
     followers, ratios, pressures = [], [], []
-    for (lane_i, _, i), (lane_j, _, j) in itertools.pairwise(order):
-        if i >= first and lane_i == lane_j:
+    for (lane_i, x_i, i), (lane_j, x_j, j) in itertools.pairwise(order):
+        if lane_i == lane_j and i >= first:
             speed = v[i]
-            gap = max(x[j] - x[i] - 0.5 * (length[j] + length[i]), 0.1)
+            gap = max(x_j - x_i - 0.5 * (length[j] + length[i]), 0.1)
             pressure = (s0 + max(speed * (headway + (speed - v[j]) / scale), 0.0)) / gap
             followers.append(i)
-            ratios.append(speed / idm.v0)
+            ratios.append(speed / v0)
             pressures.append(pressure * pressure)
     accel = [0.0] * (len(x) - first)
     if followers:
