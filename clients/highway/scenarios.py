@@ -23,6 +23,7 @@ from highway_env.envs.roundabout_env import RoundaboutEnv
 from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.behavior import IDMVehicle
 
+from qgdm_bench.highway.road import FastRoad, rebuilt
 from qgdm_bench.highway.vehicles import (
     IV_MIN_SPEED,
     REGULAR_DRIVER_IDM,
@@ -122,6 +123,8 @@ class ScenarioEnv:
     """m/s: the speed limit sent in ``road.speed_limit``; also the IVs' top speed."""
     WORLD_PARAMS: ClassVar[dict] = {}
     """World-state params every decision request of the scenario carries."""
+    ROAD: ClassVar[type[Road]] = FastRoad
+    """The Road the episodes run on (FastRoad: highway-env's results, less work per frame)."""
 
     ego: EgoVehicle
     ivs: list[RandomIV]
@@ -139,6 +142,11 @@ class ScenarioEnv:
             }
         )
         return config
+
+    def _make_road(self) -> None:
+        """highway-env's road of the scenario, as a ROAD."""
+        super()._make_road()
+        self.road = rebuilt(self.road, self.ROAD)
 
     def _start_episode(self, ego: EgoVehicle) -> None:
         """Register the ego and derive the IV generator from the (seeded) env generator."""
@@ -333,7 +341,7 @@ class HighwayScenario(ScenarioEnv, ConnectedLaneNeighboursMixin, HighwayEnv):
         return config
 
     def _create_road(self) -> None:
-        self.road = Road(
+        self.road = self.ROAD(
             network=RoadNetwork.straight_road_network(
                 self.config["lanes_count"],
                 length=HIGHWAY_EGO_X + self.SECTION + 2000.0,

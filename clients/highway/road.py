@@ -1,0 +1,191 @@
+"""highway-env's Road with the same results and less work per frame.
+
+Profiled on the highway scenarios, most of an episode is highway-env's own ``Road``:
+``neighbour_vehicles`` projects every vehicle on the searched lane for every query (tens of
+queries per frame: IDM, MOBIL), and ``step`` tests every pair of vehicles for a collision.
+:class:`FastRoad` keeps highway-env's rules and does less of the same arithmetic:
+
+* While :meth:`FastRoad.act` runs, no vehicle moves (``act`` only chooses steering and
+  acceleration; ``step`` moves), so the projection of each vehicle on a searched lane is
+  computed once per frame, with highway-env's own ``local_coordinates`` and ``on_lane`` (any
+  lane geometry: straight, circular, sine), and every query applies highway-env's selection
+  rule to those same numbers. Outside ``act`` (e.g. the observation) highway-env's own
+  ``neighbour_vehicles`` answers.
+* :meth:`FastRoad.step` skips the pairs that highway-env's own spherical pre-check would reject
+  (their centres farther apart than half their diagonals plus ``speed * dt``), bounded with a
+  margin in one vectorised distance computation; every other pair goes through highway-env's
+  ``handle_collisions``, in highway-env's order.
+
+Roads of fewer than ``FastRoad.MIN_VEHICLES`` vehicles (merge, roundabout) use highway-env's code
+unchanged. Both give bit-identical episodes (tests/clients/test_fast_road.py compares them with
+highway-env's ``Road`` on real states and whole episodes).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from functools import cache
+
+import numpy as np
+from highway_env.road.road import Road
+from highway_env.vehicle.objects import Landmark, RoadObject
+
+PAIR_MARGIN = 1e-3
+"""m: a pair is skipped only if it is this much farther apart than highway-env's pre-check
+bound, far beyond any rounding difference between the two distance computations."""
+
+LaneEntries = list[tuple[float, RoadObject]]
+"""The entities on a searched lane as (longitudinal coordinate in its frame, entity), in
+highway-env's iteration order (vehicles, then objects)."""
+
+
+@cache
+def _exact_precheck(kind: type[RoadObject]) -> bool:
+    """Whether a ``kind`` collides by highway-env's RoadObject rules (so its pre-check holds)."""
+    return (
+        kind.handle_collisions is RoadObject.handle_collisions
+        and kind._is_colliding is RoadObject._is_colliding
+    )
+
+
+def rebuilt(road: Road, kind: type[Road]) -> Road:
+    """``road`` (network, vehicles, objects, generator, options) as a ``kind`` of Road."""
+    if type(road) is kind:
+        return road
+    new = kind(
+        network=road.network,
+        vehicles=road.vehicles,
+        road_objects=road.objects,
+        np_random=road.np_random,
+        record_history=road.record_history,
+        neighbour_vehicles_connected_lanes=road.neighbour_vehicles_connected_lanes,
+    )
+    for entity in (*new.vehicles, *new.objects):
+        entity.road = new
+    return new
+
+
+class FastRoad(Road):
+    """A highway-env :class:`Road` whose neighbour search and collision checks cost less."""
+
+    MIN_VEHICLES = 8
+    """Vehicles from which the shared projections and the pair bound pay for themselves (merge
+    and roundabout, with 2-3 vehicles, run highway-env's own code: the same results either way)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._frame_lanes: dict[tuple, LaneEntries] | None = None
+        """Per searched lane index, the entities on it; only while :meth:`act` runs."""
+
+    def act(self) -> None:
+        """Every vehicle chooses its action, the lane projections shared within the frame."""
+        if len(self.vehicles) < self.MIN_VEHICLES:
+            super().act()
+            return
+        with self.frame():
+            super().act()
+
+    @contextmanager
+    def frame(self) -> Iterator[None]:
+        """Within it, neighbour searches share each lane's projections: no vehicle may move."""
+        self._frame_lanes = {}
+        try:
+            yield
+        finally:
+            self._frame_lanes = None
+
+    def neighbour_vehicles(self, vehicle, lane_index=None):
+        """highway-env's preceding and following vehicle of ``vehicle`` on ``lane_index``."""
+        if self._frame_lanes is None:
+            return super().neighbour_vehicles(vehicle, lane_index)
+        lane_index = lane_index or vehicle.lane_index
+        if not lane_index:
+            return None, None
+        entries = self._frame_lanes.get(lane_index)
+        if entries is None:
+            entries = self._frame_lanes[lane_index] = self._lane_entries(lane_index)
+        s = self.network.get_lane(lane_index).local_coordinates(vehicle.position)[0]
+        s_front = s_rear = None
+        v_front = v_rear = None
+        for s_v, v in entries:  # highway-env's rule: ties go to the last front, first rear
+            if v is vehicle:
+                continue
+            if s <= s_v and (s_front is None or s_v <= s_front):
+                s_front = s_v
+                v_front = v
+            if s_v < s and (s_rear is None or s_v > s_rear):
+                s_rear = s_v
+                v_rear = v
+        return v_front, v_rear
+
+    def _lane_entries(self, lane_index: tuple) -> LaneEntries:
+        """Each entity on the lane ``lane_index`` (or, with connected lanes, on the first of
+        its connected lanes it is on) with its coordinate, as highway-env's search finds it."""
+        lane = self.network.get_lane(lane_index)
+        lanes_offsets: list[tuple] = [(lane, 0)]
+        if self.neighbour_vehicles_connected_lanes:  # highway-env's list, in its order
+            _from, _to, _id = lane_index
+            for next_lanes in self.network.graph.get(_to, {}).values():
+                if _id < len(next_lanes):
+                    lanes_offsets.append((next_lanes[_id], lane.length))
+                elif next_lanes:
+                    lanes_offsets.append((next_lanes[0], lane.length))
+            for to_dict in self.network.graph.values():
+                if _from in to_dict:
+                    prev_lanes = to_dict[_from]
+                    if _id < len(prev_lanes):
+                        prev_lane = prev_lanes[_id]
+                    elif prev_lanes:
+                        prev_lane = prev_lanes[0]
+                    else:
+                        continue
+                    lanes_offsets.append((prev_lane, -prev_lane.length))
+        entries: LaneEntries = []
+        for v in self.vehicles + self.objects:
+            if isinstance(v, Landmark):
+                continue
+            for search_lane, offset in lanes_offsets:
+                s_v, lat_v = search_lane.local_coordinates(v.position)
+                if search_lane.on_lane(v.position, s_v, lat_v, margin=1):
+                    entries.append((s_v + offset, v))
+                    break
+        return entries
+
+    def step(self, dt: float) -> None:
+        """Move every entity, then highway-env's collision checks on the pairs that can touch."""
+        if len(self.vehicles) < self.MIN_VEHICLES:
+            super().step(dt)
+            return
+        for vehicle in self.vehicles:
+            vehicle.step(dt)
+        near = self.collision_candidates(dt)
+        for i, vehicle in enumerate(self.vehicles):
+            for j in near[i]:
+                vehicle.handle_collisions(self.vehicles[j], dt)
+            for other in self.objects:
+                vehicle.handle_collisions(other, dt)
+
+    def collision_candidates(self, dt: float) -> list[list[int]]:
+        """For each vehicle i, the j > i whose pair highway-env's pre-check may not reject.
+
+        highway-env rejects a pair when ``|p_j - p_i| > (diag_i + diag_j) / 2 + speed_i * dt``;
+        a pair is dropped here only when its distance exceeds that bound (with ``|speed_i|``)
+        by PAIR_MARGIN, and only if both collide by highway-env's RoadObject rules.
+        """
+        vehicles = self.vehicles
+        count = len(vehicles)
+        positions = np.array([v.position for v in vehicles], dtype=float)
+        half_diagonal = np.array([v.diagonal / 2 for v in vehicles], dtype=float)
+        reach = np.array([abs(v.speed) * dt for v in vehicles], dtype=float)
+        offsets = positions[:, None, :] - positions[None, :, :]
+        distance = np.sqrt((offsets**2).sum(axis=-1))
+        bound = half_diagonal[:, None] + half_diagonal[None, :] + reach[:, None] + PAIR_MARGIN
+        near = distance <= bound
+        exact = np.array([_exact_precheck(type(v)) for v in vehicles])
+        if not exact.all():
+            near |= ~(exact[:, None] & exact[None, :])
+        pairs: list[list[int]] = [[] for _ in range(count)]
+        for i, j in zip(*np.nonzero(np.triu(near, 1)), strict=True):
+            pairs[i].append(int(j))
+        return pairs
