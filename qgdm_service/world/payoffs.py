@@ -122,7 +122,7 @@ def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
     m = len(owner_list)
     count = len(source_list)
     flat = [a for player in game.actions for a in player]
-    columns = f.columns[:, source]
+    columns = f.columns.take(source, axis=1)
     x0, y0, v0, length, _width, lane = columns
     # Per row, in Python floats (one numpy call for all): accelerations, lateral moves, ...
     speed = f.speed
@@ -152,7 +152,7 @@ def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
         lateral_move = table[3]
     y = y0 + share * lateral_move
     if game.scenario == "roundabout":  # an approach-road vehicle is on the ring past x = 0
-        y[(lane < 0.0) & (x + 0.5 * length >= 0.0)] = 0.0
+        np.putmask(y, (lane < 0.0) & (x + 0.5 * length >= 0.0), 0.0)
     # Half the summed lengths and widths of each (row, player row) pair, (2, R, m).
     half = 0.5 * (columns[3:5, :, None] + columns[3:5, None, :m])
     dx = x[:, :, None] - x[:, None, :m]  # (K+1, R, m): row j ahead of player row i if > 0
@@ -168,7 +168,7 @@ def _score_rows(game: ScenarioGame, params: Params) -> _Rows:
     # (a row against itself scores 1; rows of one player never meet in a profile).
     between = safety.take(pairs).min(axis=0)
     if count > m:
-        between = np.minimum(between, safety[m:].min(axis=0)[rows])
+        between = np.minimum(between, safety[m:].min(axis=0).take(rows))
 
     # The other resources depend on a player's own action only: a few floats per row.
     mean_speed = (v[1:, :m].sum(axis=0) / (len(t) - 1)).tolist()
@@ -309,5 +309,5 @@ def payoff_array(game: ScenarioGame, params: Params) -> np.ndarray:
     r = _score_rows(game, params)
     w_s = params.weights.safety
     kept = np.array([w_s + (1.0 - w_s) * term[-1] for term in r.terms])
-    u = r.safety * kept[r.rows]
+    u = r.safety * kept.take(r.rows)
     return u.T.reshape((len(game.actions), *(len(a) for a in game.actions)))
