@@ -196,10 +196,17 @@ def baseline_rows(rows: Rows, scenario: str, method: str, seeds: range, pool: An
 
 
 def learn_family(
-    campaign: Campaign, scenario: str, table: dict[str, str], frozen: set[str], pool: Any
-) -> dict:
-    """Coordinate ascent of ``table`` over ``scenario``'s contexts (``frozen`` ones excepted);
-    updates ``table`` in place and returns the family's training report."""
+    campaign: Campaign,
+    scenario: str,
+    table: dict[str, str],
+    frozen: set[str],
+    pool: Any,
+    save: Callable[[dict], None],
+) -> None:
+    """Coordinate ascent of ``table`` over ``scenario``'s contexts (``frozen`` ones excepted),
+    in place; ``save`` gets the family's training report after every context, so a run stopped
+    at a deadline leaves the table of the contexts decided so far. Every context the family saw
+    is frozen afterwards (a later family's games of the same shape do not change it)."""
     folder = campaign.output / scenario
     folder.mkdir(parents=True, exist_ok=True)
     seeds = list(campaign.training)
@@ -220,7 +227,20 @@ def learn_family(
             visits[context] = visits.get(context, 0) + 1
     order = sorted((c for c in visits if c not in frozen and visits[c] >= campaign.min_visits),
                    key=lambda c: (-visits[c], c))  # fmt: skip
-    for context in order:
+
+    def report(done: int) -> dict:
+        return {
+            "seeds": [campaign.training.start, campaign.training.stop - 1],
+            "bound_cr": bound,
+            "baselines": {m: {"cr": cr, "sr": sr} for m, (cr, sr) in seen.items()},
+            "start": {"cr": first[0], "sr": first[1]},
+            "learned": {"cr": start[0], "sr": start[1]},
+            "contexts": {c: visits[c] for c in sorted(visits)},
+            "searched": order[:done],
+        }
+
+    first = start
+    for done, context in enumerate(order, 1):
         mine = table.get(context, "preset")
         best = (score(*start, bound), mine, current)
         for name in names:
@@ -248,14 +268,9 @@ def learn_family(
             start = rates(list(current.values()))
             print(f"  {context}: {best[1]} (CR {100 * start[0]:.1f} SR {100 * start[1]:.1f})",
                   flush=True)  # fmt: skip
-        frozen.add(context)
-    return {
-        "seeds": [campaign.training.start, campaign.training.stop - 1],
-        "bound_cr": bound,
-        "baselines": {m: {"cr": cr, "sr": sr} for m, (cr, sr) in seen.items()},
-        "learned": {"cr": start[0], "sr": start[1]},
-        "contexts": {c: visits[c] for c in sorted(visits)},
-    }
+        save(report(done))
+    save(report(len(order)))
+    frozen.update(visits)
 
 
 def table_file(campaign: Campaign, table: Mapping[str, str], report: Mapping) -> dict:
@@ -287,8 +302,13 @@ def run(campaign: Campaign, families: tuple[str, ...] | None = None) -> dict:
     data: dict = {}
     with ProcessPoolExecutor(campaign.workers, mp_context=get_context("spawn")) as pool:
         for scenario in families or campaign.families:
-            report[scenario] = learn_family(campaign, scenario, table, frozen, pool)
-            data = write_table(campaign, table, report)
+
+            def save(family_report: dict, scenario: str = scenario) -> None:
+                nonlocal data
+                report[scenario] = family_report
+                data = write_table(campaign, table, report)
+
+            learn_family(campaign, scenario, table, frozen, pool, save)
             print(f"{scenario}: table written to {campaign.table} ({len(table)} contexts)",
                   flush=True)  # fmt: skip
     return data
