@@ -104,7 +104,7 @@ def test_a_context_picks_its_circuit_and_an_unseen_one_gets_none():
 
 def test_every_qgdm_a_decision_is_qgdm_g_with_its_contexts_circuit():
     """The pipeline and the joint EU are qgdm-g's: only the circuit differs, by context."""
-    table, learned = shipped_table(), 0
+    table, learned, changed = shipped_table(), 0, 0
     for state in roundabout_states() + merge_states():
         got = decide(state)
         assert got.method == "qgdm-a"
@@ -125,7 +125,10 @@ def test_every_qgdm_a_decision_is_qgdm_g_with_its_contexts_circuit():
         want = decide(msgspec.structs.replace(state, method=BASE_METHOD, params=params))
         for field in ("maneuver", "target_accel", "target_lane", "step", "expected_utility"):
             assert getattr(got, field) == getattr(want, field), field
+        paper = decide(msgspec.structs.replace(state, method=BASE_METHOD))
+        changed += got.maneuver != paper.maneuver
     assert learned > 0, "no example state reached a learned context at step 3"
+    assert changed > 0, "the learned circuits never changed qgdm-g's maneuver"
 
 
 def test_qgdm_a_decisions_are_deterministic():
