@@ -163,6 +163,16 @@ def test_a_packaged_example_goes_through_qgdm_decide(installed):
     assert decision["maneuver"] in get_args(Maneuver)
 
 
+def test_qgdm_a_decides_from_the_table_shipped_in_the_wheel(installed):
+    with zipfile.ZipFile(installed.wheel) as wheel:
+        assert "qgdm_service/world/data/qgdm-a.v1.json" in wheel.namelist()
+    example = json.loads(installed.run("qgdm", "example", "roundabout-2p").stdout)
+    example["method"] = "qgdm-a"
+    decided = installed.run("qgdm", "decide", "-", stdin=json.dumps(example))
+    assert decided.returncode == 0, decided.stderr
+    assert json.loads(decided.stdout)["method"] == "qgdm-a"
+
+
 def test_qgdm_cosim_runs_a_packaged_network_and_reports(installed):
     out = installed.workdir / "cosim"
     ran = installed.run(
