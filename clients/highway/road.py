@@ -95,7 +95,9 @@ class FastRoad(Road):
         finally:
             self._frame_lanes = None
 
-    def neighbour_vehicles(self, vehicle, lane_index=None):
+    def neighbour_vehicles(
+        self, vehicle: RoadObject, lane_index: tuple | None = None
+    ) -> tuple[RoadObject | None, RoadObject | None]:
         """highway-env's preceding and following vehicle of ``vehicle`` on ``lane_index``."""
         if self._frame_lanes is None:
             return super().neighbour_vehicles(vehicle, lane_index)
