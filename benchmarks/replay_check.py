@@ -5,8 +5,8 @@ campaign: seed 0, highway-env's default frequencies), plays their (scenario, met
 again with today's qgdm-bench code through the shared front-end layer (in-process decisions,
 ``--workers`` processes) and compares every column but the wall-clock ones. A difference means
 the code no longer reproduces the campaign. ``--check`` exits 1 on any difference.
-``--scenario`` restricts the draw: the campaign predates the lane-change-alongside rule, which
-changes merge and highway decisions, so only the roundabout rows are still expected to replay.
+``--scenario`` restricts the draw (comma-separated scenarios); ``--rows`` draws from another
+seed-0 run's rows instead (e.g. a campaign being regenerated, before its rows are published).
 """
 
 from __future__ import annotations
