@@ -117,13 +117,16 @@ def test_a_world_state_is_not_a_batch_and_still_decides_alone():
 
 
 def test_the_states_of_a_batch_share_one_time_budget():
-    """These states each search for about 0.1 s (an 8-state batch would hold the replica for
-    0.8 s with a budget per state); the batch's one 200 ms budget refuses the rest once spent."""
+    """These states each search for 50-100 ms (an 8-state batch would hold the replica for
+    0.4-0.8 s with a budget per state); the batch's one 200 ms budget refuses the rest once spent
+    (how many fit before it is spent depends on the machine's speed)."""
     tree = json.loads((EXAMPLES / "highway.json").read_bytes())
     tree |= {"method": "cg-qre", "params": {"players": 4, "horizon": 10}}
     started = time.monotonic()
     reply, ok = handle(encode_batch([json.dumps(tree).encode()] * 8, "long"))
     elapsed = time.monotonic() - started
     codes = [getattr(decode_result(r), "code", None) for r in decode_batch_reply(reply).results]
-    assert ok and codes[-4:] == ["too_expensive"] * 4
+    decided = codes.index("too_expensive") if "too_expensive" in codes else len(codes)
+    assert ok and 1 <= decided <= 6 and codes[decided:] == ["too_expensive"] * (8 - decided)
+    assert codes[:decided] == [None] * decided
     assert elapsed < 2 * TIME_BUDGET_S
