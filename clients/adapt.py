@@ -121,10 +121,10 @@ def table_decider(
     import numpy as np
 
     from qgdm_service.engine import Game, solve
-    from qgdm_service.world.adaptive import BASE_METHOD, parse_table
+    from qgdm_service.world.adaptive import BASE_METHOD, FORMAT, VERSION, parse_table
     from qgdm_service.world.decide import decide
 
-    contexts = parse_table({"format": "qgdm-a", "version": 1, "edges": edges, "table": {}})
+    contexts = parse_table({"format": FORMAT, "version": VERSION, "edges": edges, "table": {}})
 
     def decide_with(state: Any) -> Any:
         state = msgspec.structs.replace(state, method=BASE_METHOD)

@@ -40,18 +40,12 @@ def _go_worst(u0: np.ndarray) -> float:
     return float(u0[0].min())
 
 
-def _yield_vs_go(u0: np.ndarray) -> float:
-    return float(u0[(1,) + (0,) * (u0.ndim - 1)]) if u0.shape[0] > 1 else 0.0
-
-
 FEATURES: dict[str, Callable[[np.ndarray], float]] = {
     "go_vs_go": _go_vs_go,
     "go_worst": _go_worst,
-    "yield_vs_go": _yield_vs_go,
 }
 """Context features of the ego's payoffs ``u0 = u[0]`` (action 0: merge / accelerate, "go"):
-its payoff of going when every other player goes, its worst payoff of going, its payoff of
-yielding (action 1) when every other player goes."""
+its payoff of going when every other player goes, and its worst payoff of going."""
 
 
 class TableError(ValueError):
