@@ -23,12 +23,14 @@ highway-env's ``Road`` on real states and whole episodes).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 from functools import cache
 
 import numpy as np
-from highway_env.road.road import Road
+from highway_env.road.lane import StraightLane
+from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.objects import Landmark, RoadObject
 
 PAIR_MARGIN = 1e-3
@@ -66,6 +68,85 @@ def rebuilt(road: Road, kind: type[Road]) -> Road:
     return new
 
 
+class XAxisLane(StraightLane):
+    """A highway-env StraightLane along +x (direction exactly (1, 0)), whose world-to-lane
+    conversion skips numpy where the result is exact anyway.
+
+    highway-env computes ``(delta . (1, 0), delta . (-0, 1))`` with ``np.dot`` (BLAS, possibly
+    fused multiply-adds, any order). With ``delta = (dx, dy)`` finite, every product is exact
+    (``dx * 1``, ``dy * 0``, ...), so each sum is exactly ``dx`` (resp. ``dy``) however it is
+    evaluated, except for a sum of zeros with a negative zero among them: those (and non-finite
+    or non-float64 positions) go through highway-env's own code. ``on_lane`` and
+    ``distance_with_heading`` are highway-env's with Python's ``abs`` for ``np.abs`` (the same
+    value).
+    """
+
+    _start_x: float
+    _start_y: float
+
+    @classmethod
+    def adopt(cls, lane: StraightLane) -> None:
+        """Make ``lane`` (a plain StraightLane along +x) an XAxisLane, in place."""
+        lane.__class__ = cls
+        lane._start_x, lane._start_y = float(lane.start[0]), float(lane.start[1])
+
+    @staticmethod
+    def fits(lane: object) -> bool:
+        """Whether ``lane`` is a plain highway-env StraightLane along +x."""
+        if type(lane) is not StraightLane:
+            return False
+        (ux, uy), (lx, ly) = lane.direction.tolist(), lane.direction_lateral.tolist()
+        return ux == 1.0 and uy == 0.0 and lx == 0.0 and ly == 1.0
+
+    def local_coordinates(self, position: np.ndarray) -> tuple[float, float]:
+        """highway-env's (longitudinal, lateral) coordinates of ``position``, bit for bit."""
+        if type(position) is np.ndarray and position.dtype.char == "d" and position.shape == (2,):
+            x, y = position.tolist()
+            dx, dy = x - self._start_x, y - self._start_y
+            if _sums_exactly(dx) and _sums_exactly(dy):
+                return dx, dy
+        return super().local_coordinates(position)
+
+    def on_lane(
+        self,
+        position: np.ndarray,
+        longitudinal: float | None = None,
+        lateral: float | None = None,
+        margin: float = 0,
+    ) -> bool:
+        """highway-env's AbstractLane.on_lane."""
+        if longitudinal is None or lateral is None:
+            longitudinal, lateral = self.local_coordinates(position)
+        return (
+            abs(lateral) <= self.width_at(longitudinal) / 2 + margin
+            and -self.VEHICLE_LENGTH <= longitudinal < self.length + self.VEHICLE_LENGTH
+        )
+
+    def distance_with_heading(
+        self, position: np.ndarray, heading: float | None, heading_weight: float = 1.0
+    ) -> float:
+        """highway-env's AbstractLane.distance_with_heading."""
+        if heading is None:
+            return self.distance(position)
+        s, r = self.local_coordinates(position)
+        angle = abs(self.local_angle(heading, s))
+        return abs(r) + max(s - self.length, 0) + max(0 - s, 0) + heading_weight * angle
+
+
+def _sums_exactly(d: float) -> bool:
+    """Whether ``d`` plus any zeros is ``d`` in every order: finite, and not a negative zero."""
+    return d - d == 0.0 and (d != 0.0 or math.copysign(1.0, d) > 0.0)
+
+
+def adopt_x_axis_lanes(network: RoadNetwork) -> None:
+    """Make every plain StraightLane along +x of ``network`` an :class:`XAxisLane`, in place."""
+    for to_dict in network.graph.values():
+        for lanes in to_dict.values():
+            for lane in lanes:
+                if XAxisLane.fits(lane):
+                    XAxisLane.adopt(lane)
+
+
 class FastRoad(Road):
     """A highway-env :class:`Road` whose neighbour search and collision checks cost less."""
 
@@ -75,6 +156,8 @@ class FastRoad(Road):
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
+        if self.network is not None:
+            adopt_x_axis_lanes(self.network)
         self._frame_lanes: dict[tuple, LaneEntries] | None = None
         """Per searched lane index, the entities on it; only while :meth:`act` runs."""
 

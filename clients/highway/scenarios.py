@@ -23,12 +23,14 @@ from highway_env.envs.roundabout_env import RoundaboutEnv
 from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.behavior import IDMVehicle
 
+from qgdm_bench.highway.fast_vehicles import FastIDMVehicle
 from qgdm_bench.highway.road import FastRoad, rebuilt
 from qgdm_bench.highway.vehicles import (
     IV_MIN_SPEED,
     REGULAR_DRIVER_IDM,
     REGULAR_DRIVER_MOBIL,
     EgoVehicle,
+    HighwayEgo,
     RandomIV,
     RegularDriver,
     RegularEgo,
@@ -329,8 +331,9 @@ class HighwayScenario(ScenarioEnv, ConnectedLaneNeighboursMixin, HighwayEnv):
     RESPAWN = HIGHWAY_RESPAWN
     AHEAD_LIMIT = HIGHWAY_AHEAD_LIMIT
     RESPAWN_BEHIND = HIGHWAY_RESPAWN_BEHIND
-    EGO_CLASS: type[EgoVehicle] = EgoVehicle
-    TRAFFIC_CLASS: type[IDMVehicle] = IDMVehicle
+    EGO_CLASS: type[EgoVehicle] = HighwayEgo
+    TRAFFIC_CLASS: type[IDMVehicle] = FastIDMVehicle
+    """highway-env's IDMVehicle, exact with less overhead per frame (fast_vehicles)."""
     VARIED_TRAFFIC = True
     """Traffic vehicles draw their IDM exponent (highway-env's ``randomize_behavior``)."""
 

@@ -9,6 +9,8 @@ import numpy as np
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 
+from qgdm_bench.highway.fast_vehicles import FastControl, FastIDMVehicle
+
 IV_ACCELERATE = 2.0
 """m/s²: what an IV does while its drawn action is ``accelerate``."""
 IV_DECELERATE = -2.0
@@ -65,8 +67,9 @@ class RegularDriverProfile:
     LANE_CHANGE_MAX_BRAKING_IMPOSED = REGULAR_DRIVER_MOBIL["mobil_b_safe"]
 
 
-class RegularDriver(RegularDriverProfile, IDMVehicle):
-    """Traffic of the paper's highway: IDM + MOBIL with the regular driver's parameters."""
+class RegularDriver(RegularDriverProfile, FastIDMVehicle):
+    """Traffic of the paper's highway: IDM + MOBIL with the regular driver's parameters
+    (highway-env's IDMVehicle, exact with less overhead: FastIDMVehicle)."""
 
 
 class EgoVehicle(IDMVehicle):
@@ -149,5 +152,10 @@ class RandomIV(IDMVehicle):
         Vehicle.act(self, {"steering": steering, "acceleration": float(accel)})
 
 
-class RegularEgo(RegularDriverProfile, EgoVehicle):
+class HighwayEgo(FastControl, EgoVehicle):
+    """The ego of the highway scenarios: EgoVehicle, its steering and IDM exact with less
+    overhead (FastControl)."""
+
+
+class RegularEgo(RegularDriverProfile, HighwayEgo):
     """The ego of the paper's highway: its IDM is the regular driver's."""
