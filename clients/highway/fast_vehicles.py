@@ -10,6 +10,8 @@ methods operation for operation and change only that overhead:
   NaN kept), so it returns the value ``np.clip`` returns, bit for bit;
 * :class:`FastControl` caches ``direction`` per heading object (the heading only changes in
   ``step``, which assigns a new number), returning a copy with the values numpy computed;
+* its ``on_state_update`` finds the closest lane as highway-env does, without ``np.argmin``
+  on a list (:func:`~qgdm_bench.highway.road.closest_lane_index`);
 * its ``steering_control`` and ``acceleration`` are highway-env's with :func:`clip` in place
   of ``np.clip``; every other operation (numpy's arcsin, arctan, tan, power, dot) is unchanged.
 
@@ -23,6 +25,8 @@ import numpy as np
 from highway_env import utils
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
+
+from qgdm_bench.highway.road import closest_lane_index
 
 IMMUTABLE_NUMBERS = (float, np.float64)
 """Heading types whose objects never change value (a cached direction stays right)."""
@@ -55,6 +59,16 @@ class FastControl:
                 return direction
             self._direction, self._direction_of = direction, heading
         return self._direction.copy()
+
+    def on_state_update(self) -> None:
+        """highway-env's Vehicle.on_state_update, its closest-lane search without numpy's
+        argmin (:func:`closest_lane_index`, the same lane)."""
+        if self.road:
+            network = self.road.network
+            self.lane_index = closest_lane_index(network, self.position, self.heading)
+            self.lane = network.get_lane(self.lane_index)
+            if self.road.record_history:
+                self.history.appendleft(self.create_from(self))
 
     def steering_control(self, target_lane_index: tuple) -> float:
         """highway-env's ControlledVehicle.steering_control, operation for operation."""

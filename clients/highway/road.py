@@ -103,7 +103,12 @@ class XAxisLane(StraightLane):
         if type(position) is np.ndarray and position.dtype.char == "d" and position.shape == (2,):
             x, y = position.tolist()
             dx, dy = x - self._start_x, y - self._start_y
-            if _sums_exactly(dx) and _sums_exactly(dy):
+            if (  # finite, and each either non-zero or a positive zero
+                dx - dx == 0.0
+                and dy - dy == 0.0
+                and (dx or math.copysign(1.0, dx) > 0.0)
+                and (dy or math.copysign(1.0, dy) > 0.0)
+            ):
                 return dx, dy
         return super().local_coordinates(position)
 
@@ -133,9 +138,21 @@ class XAxisLane(StraightLane):
         return abs(r) + max(s - self.length, 0) + max(0 - s, 0) + heading_weight * angle
 
 
-def _sums_exactly(d: float) -> bool:
-    """Whether ``d`` plus any zeros is ``d`` in every order: finite, and not a negative zero."""
-    return d - d == 0.0 and (d != 0.0 or math.copysign(1.0, d) > 0.0)
+def closest_lane_index(network: RoadNetwork, position: np.ndarray, heading: float | None) -> tuple:
+    """highway-env's RoadNetwork.get_closest_lane_index: the lane of least
+    ``distance_with_heading``, the first one on a tie (and the first NaN, as ``np.argmin``)."""
+    best_index, best = None, None
+    for _from, to_dict in network.graph.items():
+        for _to, lanes in to_dict.items():
+            for _id, lane in enumerate(lanes):
+                distance = lane.distance_with_heading(position, heading)
+                if distance != distance:
+                    return (_from, _to, _id)
+                if best is None or distance < best:
+                    best_index, best = (_from, _to, _id), distance
+    if best_index is None:
+        raise ValueError("attempt to get argmin of an empty sequence")
+    return best_index
 
 
 def adopt_x_axis_lanes(network: RoadNetwork) -> None:

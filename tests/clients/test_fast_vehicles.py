@@ -13,7 +13,7 @@ from highway_env.vehicle.behavior import IDMVehicle
 
 from qgdm_bench.highway.episode import run_episode
 from qgdm_bench.highway.fast_vehicles import FastControl, FastIDMVehicle, clip
-from qgdm_bench.highway.road import FastRoad, XAxisLane
+from qgdm_bench.highway.road import FastRoad, XAxisLane, closest_lane_index
 from qgdm_bench.highway.scenarios import make_scenario
 from qgdm_bench.highway.vehicles import (
     EgoVehicle,
@@ -104,6 +104,22 @@ def test_x_axis_lanes_compute_highway_envs_numbers():
                 )
             checked += 1
     assert checked > 10_000
+
+
+@pytest.mark.parametrize("name", ["highway", "merge-2p", "roundabout-2p"])
+def test_closest_lane_is_highway_envs(name):
+    env = make_scenario(name)
+    env.reset(seed=0)
+    network = env.road.network
+    rng = np.random.default_rng(2)
+    lanes = [lane for to_dict in network.graph.values() for ls in to_dict.values() for lane in ls]
+    points = [lane.position(s, lat) for lane in lanes for s in (0.0, 7.5) for lat in (0.0, 2.0)]
+    points += [np.array(p) for p in rng.uniform(-150, 900, (600, 2))]
+    points += [np.array([np.nan, 0.0])]
+    for position, heading in itertools.product(points, (None, 0.0, 1.2, np.float64(-3.0))):
+        with np.errstate(invalid="ignore"):
+            want = network.get_closest_lane_index(position, heading)
+            assert closest_lane_index(network, position, heading) == want
 
 
 def _frame_states(env) -> list:
