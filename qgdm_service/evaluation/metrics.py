@@ -72,6 +72,9 @@ class EpisodeRecord(msgspec.Struct, forbid_unknown_fields=False):
     decision_p99_ms: float | None = None
     wall_s: float = 0.0
     """Wall time of the whole episode, s."""
+    shared: str = ""
+    """The method whose row this is a copy of (its timing columns too); empty: played.
+    See :mod:`qgdm_service.frontend.sharing`."""
 
     @property
     def collision(self) -> bool:
@@ -148,6 +151,9 @@ class Summary(msgspec.Struct):
     eu_episodes: float
     fallbacks: int
     decision_ms: float
+    """Mean decision round trip over the played episodes with decisions (copies left out)."""
+    shared: int
+    """Episodes that are copies of another method's row (:attr:`EpisodeRecord.shared`)."""
 
 
 def summarise(frame: pd.DataFrame) -> list[Summary]:
@@ -176,7 +182,8 @@ def _summary(scenario: str, method: str, rows: pd.DataFrame) -> Summary:
     headways = rows["mean_headway"].dropna()
     paper_successes = n - outcomes["collision"] - outcomes["stuck"]
     minutes = float(rows["duration"].sum()) / 60.0
-    timed = rows.loc[rows["decisions"] > 0, "decision_ms"]
+    played = rows["shared"] == ""
+    timed = rows.loc[played & (rows["decisions"] > 0), "decision_ms"]
     return Summary(
         scenario=str(scenario),
         method=str(method),
@@ -205,6 +212,7 @@ def _summary(scenario: str, method: str, rows: pd.DataFrame) -> Summary:
         eu_episodes=_share(int((rows["steps_expected_utility"] > 0).sum()), n),
         fallbacks=_total(rows, "fallbacks"),
         decision_ms=fmean(timed) if len(timed) else 0.0,
+        shared=int((~played).sum()),
     )
 
 

@@ -108,15 +108,23 @@ def lane_table(summaries: Sequence[Summary]) -> Table:
 
 
 def decision_table(summaries: Sequence[Summary]) -> Table:
-    """How decisions were taken: dilemmas (step 3), fallbacks, round-trip time."""
+    """How decisions were taken: dilemmas (step 3), fallbacks, round-trip time (of the played
+    episodes), how many episodes are copies of another method's row."""
+    sharing = any(s.shared for s in summaries)  # else no column: no run shared episodes
     rows = [
         [s.scenario, s.method, str(s.decisions), f"{100 * s.eu_decisions:.1f}",
-         f"{100 * s.eu_episodes:.0f}", str(s.fallbacks), f"{s.decision_ms:.2f}"]
+         f"{100 * s.eu_episodes:.0f}", str(s.fallbacks), f"{s.decision_ms:.2f}",
+         *([str(s.shared)] if sharing else [])]
         for s in _ordered(summaries)
     ]  # fmt: skip
-    header = ["decisions", "dilemma%", "EU-ep%", "fallbacks", "ms/dec"]
+    header = ["decisions", "dilemma%", "EU-ep%", "fallbacks", "ms/dec", *(["shared"] * sharing)]
     title = "Decisions: dilemma% of decisions at step 3, EU-ep% of episodes with one"
-    return _table(title, header, rows)
+    notes = (
+        "shared: episodes copied from another game method's row, the same episode (it never"
+        " reached step 3 there, where alone the methods differ); ms/dec counts the played"
+        " episodes only, every other number all of them.",
+    )
+    return _table(title, header, rows, notes=notes if sharing else ())
 
 
 def _pair(p: Paired) -> str:
@@ -192,7 +200,7 @@ def write_csv(summaries: Sequence[Summary], comparisons: Sequence[Comparison], p
         "sr_high", "sr_paper", "sr_paper_low", "sr_paper_high", "pareto", "stuck", "timeout",
         "headway", "speed", "accel", "duration", "decisions", "cll", "clr", "kl",
         "left_per_min", "right_per_min", "keep_per_min", "dilemma_share", "eu_episodes",
-        "fallbacks", "decision_ms", "reference", "pairs", "col_method_only",
+        "fallbacks", "decision_ms", "shared", "reference", "pairs", "col_method_only",
         "col_reference_only", "col_p", "succ_method_only", "succ_reference_only", "succ_p",
         "sr_paper_method_only", "sr_paper_reference_only", "sr_paper_p",
     ]  # fmt: skip
@@ -213,7 +221,7 @@ def write_csv(summaries: Sequence[Summary], comparisons: Sequence[Comparison], p
                 s.timeout, "" if s.headway is None else s.headway, s.speed, s.accel, s.duration,
                 s.decisions, s.cll, s.clr, s.kl, s.left_per_min, s.right_per_min,
                 s.keep_per_min, s.eu_decisions, s.eu_episodes, s.fallbacks, s.decision_ms,
-                *paired,
+                s.shared, *paired,
             ])  # fmt: skip
 
 

@@ -8,7 +8,10 @@ line number, and its episode is played again on resume. A writer holds an exclus
 run folder (``run.lock``) and, before its first row, moves damaged lines aside into
 ``episodes.damaged`` (a torn last line is one). ``run.json`` holds the run's settings and its
 identity (the settings that define the rows): a writer with another identity is refused while
-rows are stored. ``run.json`` is replaced atomically, never rewritten in place.
+rows are stored. ``run.json`` is replaced atomically, never rewritten in place. A file from
+before a shared column (e.g. ``shared``) is written on without it while its rows hold the
+column's default, and replaced atomically, every line kept, by one with the column added when
+a row needs another value.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from qgdm_service.evaluation.metrics import EpisodeRecord
 from qgdm_service.evaluation.rows import (
     DamagedLine,
     columns,
+    default_cells,
     encode_line,
     from_row,
     parse_line,
@@ -227,11 +231,16 @@ class ResultsStore:
                 self._header = self.header()
             header = self._header or columns(type(record))
             row = to_row(record)
+            defaults = default_cells()
             extra = [name for name in row if name not in header]
-            if extra:
+            foreign = [name for name in extra if name not in defaults]
+            if foreign:
                 raise ValueError(
-                    f"{self.path} has no column(s) {', '.join(extra)}: another kind of run?"
+                    f"{self.path} has no column(s) {', '.join(foreign)}: another kind of run?"
                 )
+            added = [name for name in extra if row[name] != defaults[name]]
+            if added:  # a file from before these columns: give it them, every row kept
+                header = self._add_columns(added)
             text = "" if self._header else encode_line(header)
             text += encode_line([row.get(name, "") for name in header])
             with self.path.open("ab") as handle:
@@ -239,6 +248,24 @@ class ResultsStore:
                 handle.flush()
                 os.fsync(handle.fileno())
             self._header = header
+
+    def _add_columns(self, names: list[str]) -> list[str]:
+        """Rewrite the file (atomically, under the lock) with the shared columns ``names``
+        appended to its header and their default cells to every line; the new header.
+
+        A column missing from a file means its default (see ``default_cells``), so every
+        stored row reads back as before; a row that needs another value needs the column.
+        """
+        self._repair()  # only whole, readable lines are rewritten: no line is lost or doubled
+        header, lines = self._lines()
+        defaults = default_cells()
+        widened = [*header, *names]
+        data = encode_line(widened) + "".join(
+            encode_line([*line.cells, *(defaults[name] for name in names)]) for line in lines
+        )
+        _replace(self.path, data.encode())
+        self._header = widened
+        return widened
 
     def write_run(self, settings: Mapping[str, Any]) -> None:
         """Record the run's settings (merged with earlier ones) in ``run.json``."""
@@ -278,6 +305,8 @@ class ResultsStore:
                 self._repair()
             else:  # another writer may have come and gone since the last call
                 self._cut_torn_tail()
+                if self._header is not None and self._first_line() != encode_line(self._header):
+                    self._header = None  # it gave the file other columns: read them again
             yield
         finally:
             self._lock.close()
@@ -329,6 +358,13 @@ class ResultsStore:
             torn = size > 0 and handle.read(1) != b"\n"
         if torn:
             self._repair()
+
+    def _first_line(self) -> str:
+        """The header line of the file, with its newline ("" without a file)."""
+        if not self.path.exists():
+            return ""
+        with self.path.open("rb") as handle:
+            return handle.readline().decode(errors="replace")
 
     def _claim(self, identity: Mapping[str, Any]) -> None:
         """Record ``identity``, refusing one that differs from the stored rows' identity."""

@@ -8,6 +8,7 @@ import textwrap
 import pytest
 
 from qgdm_service.evaluation.metrics import EpisodeRecord
+from qgdm_service.evaluation.rows import columns
 from qgdm_service.evaluation.store import (
     DAMAGED_FILE,
     RUN_FILE,
@@ -20,6 +21,8 @@ from qgdm_service.evaluation.store import (
 )
 
 IDENTITY = {"seed": 3, "simulation_frequency": 10, "policy_frequency": 2}
+WIDTH = len(columns())
+"""Cells in a row of the file the tests fill."""
 
 
 def _record(episode, outcome="success", **overrides):
@@ -72,7 +75,7 @@ def test_a_stray_quote_loses_its_line_only_which_is_reported_and_replayed(tmp_pa
         (lambda raw: raw.replace(b",12.5,", b",12.5,,"), "cells, the header has"),
         (lambda raw: raw.replace(b",success,0,1,", b",success,1,1,"), "collision='1' contradicts"),
         (lambda raw: raw.replace(b",success,", b",sucess,"), "outcome='sucess' is not one of"),
-        (lambda raw: raw.replace(b"merge-2p,", b""), "30 cells, the header has 31"),
+        (lambda raw: raw.replace(b"merge-2p,", b""), f"{WIDTH - 1} cells, the header has {WIDTH}"),
         (lambda raw: raw.replace(b"merge-2p", b""), "scenario is empty"),
         (lambda raw: raw.replace(b",12.5,", b",1\xff.5,"), "not UTF-8 (byte 0xff at column"),
         (lambda raw: b"", "empty line"),
