@@ -36,16 +36,14 @@ from qgdm_bench.tune_space import (
     suggest,
     tuned_decider,
 )
-from qgdm_service.engine.pipeline import STEPS
 from qgdm_service.frontend.measures import COLLISION, SUCCESS
+from qgdm_service.frontend.sharing import reached_step_3, shares_first_steps
 
 TUNE_HINT = "pip install 'qgdm-service[ray]' (Ray Tune and optuna)"
 TUNED = "tuned"
 """The label of the best configuration's rows in the evaluation."""
 CHUNK = 25
 """Most episodes per task: a stopped run loses little, a long label still spreads."""
-STEP_3 = STEPS[-1]
-"""The expected-utility step: the only one where the probability source or circuit plays."""
 
 
 # ------------------------------------------------------------------- playing episodes
@@ -118,27 +116,13 @@ class Rows:
         return [self.rows[(label, s)] for s in seeds]
 
 
-def shares_first_steps(entry: str) -> bool:
-    """True: ``entry`` decides steps 1 and 2 exactly as the base method does (a game method on
-    the scenario's own game; COR-MP's keep-speed game and the rule baselines do not)."""
-    from qgdm_service.world.methods import REGISTRY
-
-    method = REGISTRY[split_entry(entry)[0]]
-    return method.game and not method.keep_speed
-
-
-def reached_step_3(row: Mapping[str, Any]) -> bool:
-    """The episode had a step-3 decision (or a fallback): the only place game methods differ."""
-    return bool(row["steps"].get(STEP_3)) or bool(row.get("fallbacks"))
-
-
 def share(rows: Rows, label: str, entry: str, seeds: range, config: Mapping | None,
           reference: str) -> None:  # fmt: skip
     """Keep, unplayed, the episodes of ``label`` in which ``reference`` (the base method, on
     the same seeds) never reached step 3: steps 1 and 2 do not depend on the probability source,
     the circuit or ``params.eu``, so the episode is the same decision for decision (a copy
-    marked ``shared``)."""
-    if label == reference or not shares_first_steps(entry):
+    marked ``shared``; the rule is :mod:`qgdm_service.frontend.sharing`'s)."""
+    if label == reference or not shares_first_steps(split_entry(entry)[0]):
         return
     method = split_entry(entry)[0]
     copies = [

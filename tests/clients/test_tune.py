@@ -13,7 +13,7 @@ import optuna
 import pytest
 
 from qgdm_bench.highway.scenarios import SCENARIOS
-from qgdm_bench.tune import Rows, add_parser, play, reached_step_3, read_study, score, share
+from qgdm_bench.tune import Rows, add_parser, play, read_study, score, share
 from qgdm_bench.tune_report import against, best_table, training_front
 from qgdm_bench.tune_space import (
     Family,
@@ -24,6 +24,7 @@ from qgdm_bench.tune_space import (
     tuned_decider,
 )
 from qgdm_service.engine import Game, circuit_spec, solve
+from qgdm_service.frontend.sharing import reached_step_3
 from qgdm_service.world.schema import WorldState
 
 ROOT = Path(__file__).resolve().parents[2]
