@@ -66,7 +66,7 @@ def _run(args: argparse.Namespace) -> int:
         return fail(PROG, "run", exc)
     try:
         with open_executor(options, _say) as executor:
-            return _play(settings, service, executor, args.out, quiet=args.quiet)
+            return _play(settings, service, executor, args.out, args.quiet, args.share_settled)
     except ExecutorError as exc:
         return fail(PROG, "run", exc)
 
@@ -89,7 +89,7 @@ def campaign_plan(campaign: Campaign) -> list[CampaignPlay[RunSettings]]:
             ) from None
         try:
             play = CampaignPlay(_settings(args), ServiceOptions.from_args(args), run.folder,
-                                args.quiet)  # fmt: skip
+                                args.quiet, args.share_settled)  # fmt: skip
         except ValueError as exc:
             raise ValueError(f"{campaign.path}: [[run]] {number}: {exc}") from None
         plays.append(play)
@@ -105,7 +105,8 @@ def run_campaign(campaign: Campaign) -> int:
         plays = campaign_plan(campaign)
         with open_executor(campaign.executor, _say) as executor:
             for play in plays:
-                code = _play(play.settings, play.service, executor, str(play.out), play.quiet)
+                code = _play(play.settings, play.service, executor, str(play.out), play.quiet,
+                             play.share_settled)  # fmt: skip
                 if code:
                     return code
     except ValueError as exc:
@@ -134,15 +135,18 @@ def _play(
     executor: LocalExecutor | RayExecutor,
     out: str,
     quiet: bool = False,
+    share_settled: bool = False,
 ) -> int:
-    """Play the pending episodes of ``settings`` into the store at ``out``."""
+    """Play the pending episodes of ``settings`` into the store at ``out`` (``share_settled``:
+    copy the game methods' episodes qgdm-g settled before step 3, see --share-settled)."""
     from qgdm_bench.highway.episode import make_player
     from qgdm_service.evaluation.store import ResultsStore
     from qgdm_service.frontend.driver import play_run
 
     store = ResultsStore(out)
     stream = None if quiet else sys.stderr
-    code = play_run(PROG, store, settings, service, make_player, executor, stream)
+    code = play_run(PROG, store, settings, service, make_player, executor, stream,
+                    share_settled=share_settled)  # fmt: skip
     if code == 0:
         print(f"results: {store.path}")
     return code
@@ -260,6 +264,13 @@ def build_parser() -> argparse.ArgumentParser:
         " scenario's own, see qgdm-bench scenarios); part of the run's identity",
     )  # fmt: skip
     run.add_argument("--quiet", action="store_true", help="no count and progress lines")
+    run.add_argument(
+        "--share-settled", action="store_true",
+        help="play qgdm-g first (else the first game method listed), then copy its row, marked"
+        " in the column shared, for every other game method but cor-mp on the episodes where it"
+        " never reached step 3 (steps 1 and 2 are the same for all: the same episode, exactly);"
+        " not part of the run's identity",
+    )  # fmt: skip
     run.set_defaults(func=_run)
     rep = sub.add_parser(
         "report", help="print the report of a run; write summary.md, summary.csv and cr_sr.png"

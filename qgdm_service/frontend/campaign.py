@@ -38,12 +38,14 @@ SettingsT = TypeVar("SettingsT")
 
 class CampaignPlay(NamedTuple, Generic[SettingsT]):
     """One run of a campaign file, as a front end reads it: what it plays (the front end's
-    ``RunSettings``), where decisions come from, its folder, whether it prints progress."""
+    ``RunSettings``), where decisions come from, its folder, whether it prints progress, whether
+    it shares settled episodes (:mod:`~qgdm_service.frontend.sharing`)."""
 
     settings: SettingsT
     service: ServiceOptions
     out: Path
     quiet: bool
+    share_settled: bool = False
 
 
 class CampaignError(ValueError):

@@ -1,4 +1,5 @@
-"""The resumable run: play the tasks not stored yet, storing every row as its task finishes.
+"""The resumable run: play the tasks not stored yet, storing every row as its task finishes
+(or, sharing settled episodes, copying the rows :mod:`~qgdm_service.frontend.sharing` allows).
 
 A task's summary (if its player gives one) goes, after its rows, as one JSON line into a file
 beside the rows; a run killed in between loses that line, never duplicates it.
@@ -13,9 +14,11 @@ from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Protocol, TextIO
 
+from qgdm_service.evaluation.metrics import EpisodeRecord
 from qgdm_service.evaluation.store import ResultsStore
 from qgdm_service.frontend.executor import Executor, Job, Task
 from qgdm_service.frontend.progress import Progress
+from qgdm_service.frontend.sharing import Sharing
 
 if TYPE_CHECKING:
     from qgdm_service.frontend.service import ServiceOptions
@@ -57,23 +60,69 @@ def run_tasks(
     keys: Callable[[Task], Iterable[Key]] | None = None,
     unit: str = "episodes",
     summaries: str | None = None,
+    share_settled: bool = False,
 ) -> int:
-    """Play the tasks of ``tasks`` not yet in ``store`` with ``executor``; how many were played.
+    """Play the tasks of ``tasks`` not yet in ``store`` with ``executor``; how many were played
+    or copied.
 
     ``keys(task)``: the row keys a task stores (default: the task's own key); a task counts as
     done when all of them are stored. ``stream`` (stderr in a CLI) gets a count line and the
     progress lines, one per (scenario, method); None: silent. ``summaries``: the file in the
     run folder that gets each task's summary, ``{"task": episode, **summary}`` a line.
+    ``share_settled``: the tasks of game methods that share steps 1 and 2 with the run's
+    reference method (:mod:`~qgdm_service.frontend.sharing`) are played after the others, and
+    the ones whose reference episode never reached step 3 are copies of its row instead.
     """
-    done = store.done()
+    sharing = Sharing.of(tasks) if share_settled else None
+    if sharing is not None and (keys is not None or summaries is not None):
+        raise ValueError("sharing settled episodes needs one row per task and no summaries")
+    records = store.records()
+    done = {record.key() for record in records}
     todo = pending(tasks, done, keys)
     if stream is not None:
         print(f"{len(todo)} {unit} to play, {len(tasks) - len(todo)} already stored", file=stream)
     if not todo:
         return 0
+    if sharing is None:
+        _play(store, job, todo, executor, stream, unit, summaries)
+        return len(todo)
+    references = {
+        (record.scenario, record.episode): record
+        for record in records
+        if record.method == sharing.reference
+    }
+    for row in _play(store, job, sharing.first(todo), executor, stream, unit, summaries):
+        if row.method == sharing.reference:
+            references[(row.scenario, row.episode)] = row
+    copies, later = sharing.settle(todo, references)
+    for copy in copies:
+        store.append(copy)
+    if stream is not None:
+        print(
+            f"{len(copies)} {unit} copied from {sharing.reference}'s rows (it never reached"
+            f" step 3 in them: the same episode), {len(later)} to play",
+            file=stream,
+        )
+    _play(store, job, later, executor, stream, unit, summaries)
+    return len(todo)
+
+
+def _play(
+    store: ResultsStore,
+    job: Job,
+    todo: Sequence[Task],
+    executor: Executor,
+    stream: TextIO | None,
+    unit: str,
+    summaries: str | None,
+) -> list[EpisodeRecord]:
+    """Play ``todo``, storing each task's rows (and summary) as it finishes; the rows."""
+    if not todo:
+        return []
     groups = Counter((task.scenario, task.method) for task in todo)
     progress = Progress(groups, stream, unit=unit) if stream is not None else None
     played: set[Task] = set()
+    rows: list[EpisodeRecord] = []
     try:
         for task, result in executor.run(job, todo):
             if task in played:  # an executor that retried a task gave it twice: store it once
@@ -81,6 +130,7 @@ def run_tasks(
             played.add(task)
             for row in result.rows:
                 store.append(row)
+            rows += result.rows
             if summaries is not None and result.summary is not None:
                 _append_summary(store, summaries, task, result.summary)
             if progress is not None:
@@ -89,7 +139,7 @@ def run_tasks(
     finally:
         if progress is not None:
             progress.close()
-    return len(todo)
+    return rows
 
 
 def _append_summary(
@@ -120,9 +170,11 @@ def play_run(
     keys: Callable[[Task], Iterable[Key]] | None = None,
     unit: str = "episodes",
     summaries: str | None = None,
+    share_settled: bool = False,
 ) -> int:
     """A front end's ``run`` command: record the run in ``store`` (lock, identity, run.json),
-    open its decision service, and play the tasks of ``settings`` not stored yet.
+    open its decision service, and play the tasks of ``settings`` not stored yet
+    (``share_settled``: see :func:`run_tasks`).
 
     Returns the exit code: 0, 130 when interrupted, or 2 after one readable error line (a
     service or store problem, a failed task); the rows already stored are kept either way.
@@ -145,7 +197,7 @@ def play_run(
         ):
             job = Job(settings, service, make_player)
             run_tasks(writing, job, settings.tasks(), executor, stream, keys, unit=unit,
-                      summaries=summaries)  # fmt: skip
+                      summaries=summaries, share_settled=share_settled)  # fmt: skip
     except KeyboardInterrupt:
         say(f"interrupted; {kept}")
         return 130
