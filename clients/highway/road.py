@@ -16,9 +16,16 @@ queries per frame: IDM, MOBIL), and ``step`` tests every pair of vehicles for a 
   margin in one vectorised distance computation; every other pair goes through highway-env's
   ``handle_collisions``, in highway-env's order.
 
-Roads of fewer than ``FastRoad.MIN_VEHICLES`` vehicles (merge, roundabout) use highway-env's code
-unchanged. Both give bit-identical episodes (tests/clients/test_fast_road.py compares them with
-highway-env's ``Road`` on real states and whole episodes).
+* Its straight lanes along +x (every lane of the highway scenarios, the merge's main road) become
+  :class:`XAxisLane`: world-to-lane coordinates without ``np.dot`` wherever the result is exact
+  in any evaluation order (nearly always), highway-env's own code otherwise.
+  :func:`closest_lane_index` is highway-env's closest-lane search without ``np.argmin`` on a
+  list (the fast vehicles of qgdm_bench.highway.fast_vehicles use it).
+
+Roads of fewer than ``FastRoad.MIN_VEHICLES`` vehicles (merge, roundabout) use highway-env's
+neighbour search and collision checks unchanged. Both give bit-identical episodes
+(tests/clients/test_fast_road.py compares them with highway-env's ``Road`` on real states and
+whole episodes; tests/clients/test_fast_vehicles.py the lanes and lane search number by number).
 """
 
 from __future__ import annotations

@@ -1,6 +1,8 @@
 """The two vehicle behaviours the benchmark adds to highway-env: a commanded ego and a random IV.
 
 Constants here are the documented behaviour of every scenario (docs/results.md repeats them).
+The highway scenarios' vehicles (HighwayEgo, RegularEgo, RegularDriver) run highway-env's
+controller and IDM through qgdm_bench.highway.fast_vehicles: the same numbers, less overhead.
 """
 
 from __future__ import annotations
