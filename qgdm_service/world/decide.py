@@ -20,16 +20,21 @@ of the prediction horizon.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from time import perf_counter_ns
+
+import numpy as np
 
 from ..engine import Budget, BudgetExceeded, Game, GameError, solve
 from .adaptive import BASE_METHOD, shipped_table
 from .baselines import BASELINES
 from .errors import QUOTED_MESSAGE_LIMIT, WorldError, clip
+from .games.base import ScenarioGame
 from .games.registry import build_game
-from .methods import BASELINE_STEP, QUANTUM_METHODS, lookup
-from .params import parse_params
-from .payoffs import payoff_array
+from .methods import BASELINE_STEP, QUANTUM_METHODS, Method, lookup
+from .params import Params, parse_params
+from .payoffs import payoff_array, payoff_arrays
 from .schema import DecisionMsg, GameInfo, WorldState
 
 FALLBACK_STEP = "fallback"
@@ -51,9 +56,58 @@ def request_budget() -> Budget:
 def decide(state: WorldState, budget: Budget | None = None) -> DecisionMsg:
     """Decide the ego's maneuver for ``state`` with ``state.method`` (WorldError if invalid),
     within ``budget`` (default: a :func:`request_budget` of its own)."""
-    start = perf_counter_ns()
+    (outcome,) = decide_many([state], budget)
+    if isinstance(outcome, Exception):
+        raise outcome
+    return outcome
+
+
+def decide_many(
+    states: Sequence[WorldState], budget: Budget | None = None
+) -> list[DecisionMsg | Exception]:
+    """:func:`decide` of each state, in order, its exception (a WorldError if the state is
+    invalid) in its place; the states' searches share ``budget`` (default: one
+    :func:`request_budget`).
+
+    In stages, so that a batch's games share the payoff passes (:func:`.payoffs.payoff_arrays`):
+    every state's game is built, then every game method's payoffs are computed together, then
+    each game is solved. Each decision is the one the state would get alone; its
+    ``elapsed_us`` is its own stages plus its share of the shared payoff pass.
+    """
     if budget is None:
         budget = request_budget()
+    staged: list[_Staged | Exception] = []
+    for state in states:
+        start = perf_counter_ns()
+        try:
+            staged.append(_stage(state, start))
+        except Exception as exc:  # reported in the state's place
+            staged.append(exc)
+    playing = [s for s in staged if isinstance(s, _Staged) and s.method.game]
+    start = perf_counter_ns()
+    payoffs = _payoffs(playing)
+    share = (perf_counter_ns() - start) / max(1, len(playing))
+    for entry, u in zip(playing, payoffs, strict=True):
+        entry.payoffs, entry.elapsed_ns = u, entry.elapsed_ns + share
+    return [s if isinstance(s, Exception) else _finish(s, budget) for s in staged]
+
+
+@dataclass(slots=True, eq=False)
+class _Staged:
+    """A valid state on its way to its decision: its method, parameters and game."""
+
+    state: WorldState
+    method: Method
+    params: Params
+    game: ScenarioGame
+    elapsed_ns: float
+    """Time spent on this state so far."""
+    payoffs: np.ndarray | Exception | None = None
+    """A game method's payoffs (or why they could not be computed)."""
+
+
+def _stage(state: WorldState, start: int) -> _Staged:
+    """``state`` checked and its game built (WorldError if invalid)."""
     method = lookup(state.method)
     params = parse_params(state.params)
     if params.quantum is not None and not method.quantum:
@@ -68,9 +122,41 @@ def decide(state: WorldState, budget: Budget | None = None) -> DecisionMsg:
             "invalid_value", f"eu only applies to game methods, not {method.name!r}", "$.params.eu"
         )
     game = build_game(state, params, keep_speed=method.keep_speed)
+    return _Staged(state, method, params, game, perf_counter_ns() - start)
+
+
+def _payoffs(playing: list[_Staged]) -> list[np.ndarray | Exception]:
+    """The payoffs of every game, computed together; should that fail, each alone (so that
+    the failure is reported for its own state only)."""
+    try:
+        return list(payoff_arrays([(s.game, s.params) for s in playing]))
+    except Exception:
+        out: list[np.ndarray | Exception] = []
+        for s in playing:
+            try:
+                out.append(payoff_array(s.game, s.params))
+            except Exception as exc:
+                out.append(exc)
+        return out
+
+
+def _finish(staged: _Staged, budget: Budget) -> DecisionMsg | Exception:
+    """The decision of a staged state (its game solved, or its baseline applied)."""
+    try:
+        return _decision(staged, budget, perf_counter_ns())
+    except Exception as exc:  # reported in the state's place
+        return exc
+
+
+def _decision(staged: _Staged, budget: Budget, start: int) -> DecisionMsg:
+    """Solve the staged game with its method (or apply its baseline), from ``start``."""
+    state, method, params, game = staged.state, staged.method, staged.params, staged.game
     extra: dict[str, object] = {}
     if method.game:
-        u = payoff_array(game, params)
+        u = staged.payoffs
+        if isinstance(u, Exception):
+            raise u
+        assert u is not None, "a game method's payoffs are computed before it is solved"
         labels = game.labels
         engine_method, quantum = method.name, params.quantum
         if method.adaptive:  # qgdm-a: qgdm-g with the learned circuit of this game's context
@@ -114,7 +200,7 @@ def decide(state: WorldState, budget: Budget | None = None) -> DecisionMsg:
         method=method.name,
         step=step,
         players=list(game.players),
-        elapsed_us=(perf_counter_ns() - start) / 1e3,
+        elapsed_us=(staged.elapsed_ns + perf_counter_ns() - start) / 1e3,
         game=info,
         **extra,
     )

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from ..engine.budget import Budget
 from .codec import (
     decode_batch,
     decode_world_state,
@@ -21,9 +20,9 @@ from .codec import (
     error_reply,
     is_batch,
 )
-from .decide import decide, request_budget
+from .decide import decide, decide_many, request_budget
 from .errors import QUOTED_MESSAGE_LIMIT, WorldError, clip
-from .schema import DecisionMsg, ErrorMsg
+from .schema import DecisionMsg, ErrorMsg, WorldState
 
 
 class Handled(NamedTuple):
@@ -59,22 +58,45 @@ def _respond_batch(payload: bytes) -> Handled:
     except WorldError as exc:
         error = encode_error(error_reply(exc))
         return Handled(error, False, 1, [error])
-    budget = request_budget()  # one for the message: its states' searches share it
-    results = [_one(state, budget) for state in states]
+    decoded: list[WorldState | Exception] = []
+    for raw in states:
+        try:
+            decoded.append(decode_world_state(raw))
+        except Exception as exc:  # answered in its place
+            decoded.append(exc)
+    valid = [state for state in decoded if isinstance(state, WorldState)]
+    # One budget for the message: its states' searches share it.
+    outcomes = iter(decide_many(valid, request_budget()))
+    results = [
+        _reply(state, state if isinstance(state, Exception) else next(outcomes))
+        for state in decoded
+    ]
     reply = encode_batch_reply(request_id, [out for out, _ok in results])
     return Handled(reply, True, len(results), [out for out, ok in results if not ok])
 
 
-def _one(payload: bytes, budget: Budget | None = None) -> tuple[bytes, bool]:
-    """One world state: its decision or its error reply (searches within ``budget``, default:
-    a budget of its own)."""
-    request_id = None
+def _one(payload: bytes) -> tuple[bytes, bool]:
+    """One world state: its decision or its error reply."""
     try:
         state = decode_world_state(payload)
-        request_id = state.request_id
-        decision = decide(state, budget)
-        _check_finite(decision)
-        return encode(decision), True
+    except Exception as exc:
+        return _reply(exc, exc)
+    try:
+        outcome: DecisionMsg | Exception = decide(state)
+    except Exception as exc:
+        outcome = exc
+    return _reply(state, outcome)
+
+
+def _reply(state: WorldState | Exception, outcome: DecisionMsg | Exception) -> tuple[bytes, bool]:
+    """The reply to one world state (``state``: the decoded state, or why it is unreadable):
+    its decision or its error reply."""
+    request_id = state.request_id if isinstance(state, WorldState) else None
+    try:
+        if isinstance(outcome, Exception):
+            raise outcome
+        _check_finite(outcome)
+        return encode(outcome), True
     except WorldError as exc:
         return encode_error(error_reply(exc, request_id)), False
     except Exception as exc:

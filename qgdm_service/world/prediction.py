@@ -1,0 +1,446 @@
+"""Where every player action and every nearby vehicle goes over the horizon, and how safe each
+pair of them is: the part of the payoffs (:mod:`.payoffs`) that needs numpy, for many games at
+once.
+
+Players hold their action's acceleration (speed floored at 0; a lane changer its entry
+acceleration until half the move) and lane change (the lateral profile the front end declares,
+else a linear move over ``lane_change_time``); every other nearby vehicle keeps its lane and its
+speed, or brakes for its leader (IDM, never speeding up). A pair (a row j, a player row i) is
+scored on its gap and time-to-collision while they overlap laterally, worst case over the
+horizon; a lane change next to a vehicle of the target lane is a collision. docs/payoffs.md
+writes the formulas out.
+
+Games whose parameters sample time alike share each numpy call (a batch's egos): their rows go
+side by side through the same elementwise arithmetic and reductions along time, so every value
+is bit for bit the one the game alone gets (a game alone broadcasts its pairs instead of taking
+them: the same values, fewer calls).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from .games.base import ScenarioGame
+from .models.idm import resolved_idm, traffic_accels
+from .params import Params
+
+MIN_SAFE_GAP = 0.1
+"""Floor of the safe gap, m (keeps the safety score defined at standstill with s0 = 0)."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _Layout:
+    """Where a game of a given shape, among a given number of frame vehicles, keeps its rows.
+
+    One row per player action (player i's trajectory under action ``a``) then one per other
+    vehicle; one pair per (row j, player row i), in C order over ``(rows, m)``, so the pairs of
+    two player rows come first.
+    """
+
+    source: np.ndarray  # each row's frame vehicle
+    source_list: list[int]
+    owner_list: list[int]  # each player row's player
+    rows: np.ndarray  # (P, n): each profile's row per player (profiles in C order)
+    pairs: np.ndarray  # (n_j, P, n_i): the pair (row of j, row of i) of each profile
+    pair_row: np.ndarray  # each pair's row j
+    pair_player: np.ndarray  # each pair's player row i
+    players: np.ndarray  # the player rows
+    selves: np.ndarray  # the pair of each player row with itself
+    self_slice: slice  # the same, as a slice
+    played: np.ndarray  # the pairs of two player rows (j, i)
+    mirror: np.ndarray  # for each of those, the pair (i, j)
+
+
+@lru_cache(maxsize=256)
+def _layout(shape: tuple[int, ...], count: int) -> _Layout:
+    """The rows and pairs of a game of ``shape`` among ``count`` frame vehicles (players
+    first)."""
+    n = len(shape)
+    owner = np.repeat(np.arange(n), shape)
+    source = np.concatenate((owner, np.arange(n, count)))
+    m, r = len(owner), len(source)
+    offsets = np.concatenate(([0], np.cumsum(shape)[:-1]))
+    rows = np.indices(shape).reshape(n, -1).T + offsets
+    pairs = rows.T[:, :, None] * m + rows[None, :, :]  # (n_j, P, n_i)
+    pair_row, pair_player = np.divmod(np.arange(r * m), m)
+    players = np.arange(m)
+    mirror = pair_player[: m * m] * m + pair_row[: m * m]
+    arrays = (rows, pairs, pair_row, pair_player, players, players * (m + 1), np.arange(m * m))
+    for array in (source, *arrays, mirror):
+        array.setflags(write=False)
+    return _Layout(
+        source, source.tolist(), owner.tolist(), *arrays[:6], slice(0, m * m, m + 1), *arrays[6:],
+        mirror,
+    )  # fmt: skip
+
+
+@lru_cache(maxsize=64)
+def _times(
+    horizon: float,
+    steps: int,
+    lane_change_time: float,
+    profile: tuple[tuple[float, float], ...] | None,
+) -> tuple[Any, ...]:
+    """Sample times ``0..horizon`` and the share of a lane change done at each, as columns
+    ``(K+1, 1)``; the time spent in each phase of a lane change (entry: until half the lateral
+    move, then the rest); and how many samples fall within the lane change."""
+    t = np.linspace(0.0, horizon, steps + 1)
+    if profile is None:
+        share = np.minimum(t / lane_change_time, 1.0)
+        switch, end = 0.5 * lane_change_time, lane_change_time
+    else:
+        at, done = np.array(profile).T
+        share = np.interp(t, at, done)
+        switch, end = _half_way(profile), profile[-1][0]
+    times = tuple(
+        a[:, None] for a in (t, share, np.minimum(t, switch), np.maximum(t - switch, 0.0))
+    )
+    for array in times:
+        array.setflags(write=False)
+    return (*times, int(np.count_nonzero(t <= end)))
+
+
+def _half_way(profile: tuple[tuple[float, float], ...]) -> float:
+    """When a lateral profile reaches half the lane (the vehicle is then in its new lane)."""
+    for (t0, s0), (t1, s1) in itertools.pairwise(profile):
+        if s1 >= 0.5:
+            return t0 + (t1 - t0) * (0.5 - s0) / (s1 - s0)
+    return profile[-1][0]  # unreachable: a valid profile ends at share 1
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Predicted:
+    """One game's prediction: safety per profile and player, and per player-action row what
+    the other resources need."""
+
+    safety: np.ndarray  # (P, n): the only resource that depends on the others' actions
+    rows: np.ndarray  # (P, n): row of each player's action in each profile
+    owners: list[int]  # per player row: its player
+    mean_speed: list[float]  # per player row: mean speed over the samples after the first
+    progress: list[float]  # per player row: distance covered over the horizon
+
+
+PASS_ELEMENTS = 8192
+"""At most this many (pair, sample) entries per pass: beyond, each array of the pass outgrows
+the CPU's fast caches and a pass costs more per game than two smaller ones."""
+
+
+def predict_many(items: Sequence[tuple[ScenarioGame, Params]]) -> list[Predicted]:
+    """The prediction of each ``(game, params)``, in order: one :func:`_predict_pass` per set of
+    games sampled alike, of at most ``PASS_ELEMENTS`` entries."""
+    if len(items) == 1:
+        return _predict_pass(list(items), _two_phase(items[0][0]))
+    passes: dict[tuple[Any, ...], list[list[int]]] = {}
+    filled: dict[tuple[Any, ...], int] = {}
+    for index, (game, params) in enumerate(items):
+        key = (
+            params.horizon,
+            params.steps,
+            params.lane_change_time,
+            params.lane_change_profile,
+            _two_phase(game),
+        )
+        m, n = sum(map(len, game.actions)), len(game.actions)
+        entries = m * (m + len(game.frame.ids) - n) * (params.steps + 1)
+        chunks = passes.setdefault(key, [[]])
+        if chunks[-1] and filled[key] + entries > PASS_ELEMENTS:
+            chunks.append([])
+            filled[key] = 0
+        chunks[-1].append(index)
+        filled[key] = filled.get(key, 0) + entries
+    scored: dict[int, Predicted] = {}
+    for key, chunks in passes.items():
+        for chunk in chunks:
+            rows = _predict_pass([items[i] for i in chunk], key[-1])
+            scored.update(zip(chunk, rows, strict=True))
+    return [scored[i] for i in range(len(items))]
+
+
+def _two_phase(game: ScenarioGame) -> bool:
+    """Whether any action of ``game`` has an entry acceleration (a two-phase lane change)."""
+    return any(a.entry_accel is not None for player in game.actions for a in player)
+
+
+@dataclass(slots=True, eq=False)
+class _Pass:
+    """The rows of the games of one pass, as Python lists (one array each, later)."""
+
+    two_phase: bool
+    layouts: list[tuple[_Layout, int, int]] = field(default_factory=list)
+    """Each game's layout, its first pair and first player row in the pass."""
+    frames: list[np.ndarray] = field(default_factory=list)
+    accels: list[float] = field(default_factory=list)
+    entry: list[float] = field(default_factory=list)
+    lateral: list[float] = field(default_factory=list)
+    start_speed: list[float] = field(default_factory=list)
+    row_shifts: list[int] = field(default_factory=list)
+    ring: list[bool] = field(default_factory=list)
+    constants: list[tuple[float, float, float]] = field(default_factory=list)
+    """Per game: safe headway, safe gap, ttc_ref."""
+    offsets: list[list[int]] = field(default_factory=lambda: [[], [], [], []])
+    """Per game: its first frame vehicle, row, pair and player row in the pass."""
+    pair_rows: tuple[np.ndarray, np.ndarray] | None = None
+    """Several games: the row j and the player row i of every pair (see ``prepare_pairs``)."""
+
+    def add(self, game: ScenarioGame, params: Params) -> None:
+        """The rows of ``game``, scored with ``params``, after those already added."""
+        f = game.frame
+        layout = _layout(tuple(map(len, game.actions)), len(f.ids))
+        actions = [a for player in game.actions for a in player]
+        m, count = len(actions), len(layout.source_list)
+        if self.layouts:
+            last, (vehicle, row, pair, player) = self.layouts[-1][0], self.offsets
+            vehicle.append(vehicle[-1] + self.frames[-1].shape[1])
+            row.append(row[-1] + len(last.source_list))
+            pair.append(pair[-1] + last.pair_row.size)
+            player.append(player[-1] + len(last.owner_list))
+        else:
+            for offset in self.offsets:
+                offset.append(0)
+        self.layouts.append((layout, self.offsets[2][-1], self.offsets[3][-1]))
+        speed = f.speed
+        self.start_speed += [speed[k] for k in layout.source_list]
+        # Traffic (everyone not playing) follows its leader: IDM acceleration from now on.
+        others = traffic_accels(f, len(game.actions), resolved_idm(params, game.desired_speed))
+        self.accels += [a.accel for a in actions] + others
+        if self.two_phase:
+            self.entry += [a.accel if a.entry_accel is None else a.entry_accel for a in actions]
+            self.entry += others
+        shifts = [a.lane_shift for a in actions]
+        self.row_shifts += shifts + [0] * (count - m)
+        self.lateral += [shift * f.lane_width for shift in shifts] + [0.0] * (count - m)
+        self.frames.append(f.columns)
+        self.ring.append(game.scenario == "roundabout")
+        safe_gap = max(params.safe_gap, MIN_SAFE_GAP)
+        self.constants.append((params.safe_headway, safe_gap, params.ttc_ref))
+
+    def joined(self, part: str, offsets: int) -> np.ndarray:
+        """Every game's layout array ``part``, offset by the game's first frame vehicle (0),
+        row (1) or pair (2), end to end."""
+        parts = [getattr(layout, part) for layout, *_ in self.layouts]
+        counts = [p.size for p in parts]
+        return np.concatenate(parts) + np.repeat(self.offsets[offsets], counts)
+
+    def sides(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``values`` (rows last) of the row j and of the player row i of every pair: a game
+        alone broadcasts them to ``(rows, m)``, several take them, one pair after the other."""
+        if len(self.layouts) == 1:
+            m = len(self.layouts[0][0].owner_list)
+            return values[..., :, None], values[..., None, :m]
+        assert self.pair_rows is not None, "prepare_pairs() first"
+        row_j, row_i = self.pair_rows
+        return values.take(row_j, axis=-1), values.take(row_i, axis=-1)
+
+    def players(self, values: np.ndarray) -> np.ndarray:
+        """``values`` (rows last) of every player row."""
+        if len(self.layouts) == 1:
+            return values[..., : len(self.layouts[0][0].owner_list)]
+        return values.take(self.joined("players", 1), axis=-1)
+
+    def pair_constants(self) -> Any:
+        """Safe headway, safe gap and ttc_ref: floats if the games agree, else per pair."""
+        if all(c == self.constants[0] for c in self.constants):
+            return self.constants[0]
+        counts = [layout.pair_row.size for layout, *_ in self.layouts]
+        return np.repeat(np.array(self.constants).T, counts, axis=1)
+
+    def prepare_pairs(self) -> None:
+        """Index every pair's rows (several games only: one alone broadcasts)."""
+        if len(self.layouts) > 1:
+            self.pair_rows = (self.joined("pair_row", 1), self.joined("pair_player", 1))
+
+    def pair_index(self, part: str) -> Any:
+        """Layout array ``part`` (pair numbers) of every game, in the pass's pair numbers."""
+        if len(self.layouts) == 1:
+            return getattr(self.layouts[0][0], part)
+        return self.joined(part, 2)
+
+    def targets(self, lane: np.ndarray) -> Any:
+        """The lane each player row moves to, NaN if it keeps its lane, of every pair's player
+        row i (broadcast or taken as :meth:`sides`); ``lane``: each row's lane."""
+        lanes = lane.tolist()
+        target = [
+            lanes[k] + shift if shift else math.nan for k, shift in enumerate(self.row_shifts)
+        ]
+        if len(self.layouts) == 1:
+            return target[: len(self.layouts[0][0].owner_list)]
+        assert self.pair_rows is not None, "prepare_pairs() first"
+        return np.array(target).take(self.pair_rows[1])
+
+    def mirror_zeros(self, safety: np.ndarray, beside: np.ndarray) -> None:
+        """Zero the safety of a pair of two player rows (j, i) where (i, j) is ``beside``."""
+        if len(self.layouts) == 1:
+            m = len(self.layouts[0][0].owner_list)
+            square = slice(0, m * m)
+            np.putmask(safety[square].reshape(m, m), beside[square].reshape(m, m).T, 0.0)
+        else:
+            played = self.joined("played", 2)
+            safety[played[beside.take(self.joined("mirror", 2))]] = 0.0
+
+
+def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> list[Predicted]:
+    """Predict one trajectory per player action and per other vehicle of every game; score
+    them. The games share their sample times (and ``two_phase``: whether actions have an entry
+    acceleration), so their rows go side by side through the same arithmetic, elementwise or
+    reduced along time: each value is bit for bit the one its game scored alone gets."""
+    params = items[0][1]
+    t, share, entry_time, rest_time, during = _times(
+        params.horizon, params.steps, params.lane_change_time, params.lane_change_profile
+    )
+    g = _Pass(two_phase)
+    for game, game_params in items:
+        g.add(game, game_params)
+    if len(items) == 1:
+        columns = g.frames[0].take(g.layouts[0][0].source, axis=1)
+    else:
+        columns = np.concatenate(g.frames, axis=1).take(g.joined("source", 0), axis=1)
+    x0, y0, v0, length, _width, lane = columns
+    # Time first, (K+1, R): reductions over time run along the fast axis.
+    accels, entry, start_speed = g.accels, g.entry, g.start_speed
+    if two_phase:
+        # Two phases: the entry acceleration until half the lane change, then ``accel``.
+        table = np.array(
+            [_halves(entry), entry, _stop_times(start_speed, entry), _halves(accels), accels,
+             _floors(accels), g.lateral]
+        )  # fmt: skip
+        x, v = _advance(x0, v0, table[0:2], table[2], entry_time)
+        accel, floor, lateral_move = table[4:7]
+        stop = np.where(accel < 0.0, v / floor, np.inf)
+        x, v = _advance(x, v, table[3:5], stop, rest_time)
+    else:
+        table = np.array([_halves(accels), accels, _stop_times(start_speed, accels), g.lateral])
+        x, v = _advance(x0, v0, table[0:2], table[2], t)
+        lateral_move = table[3]
+    y = y0 + share * lateral_move
+    if any(g.ring):  # a roundabout's approach-road vehicle is on the ring past x = 0
+        on_ring = (lane < 0.0) & (x + 0.5 * length >= 0.0)
+        if not all(g.ring):
+            on_ring &= np.repeat(g.ring, [len(lay.source_list) for lay, *_ in g.layouts])
+        np.putmask(y, on_ring, 0.0)
+    # Every pair (row j, player row i) of a game: j's position minus i's, > 0 if j is ahead.
+    g.prepare_pairs()
+    x_j, x_i = g.sides(x)
+    dx = x_j - x_i
+    distance = np.abs(dx)
+    crossed = dx[1:] * dx[:-1] < 0.0  # (K, pairs): they passed each other between two samples
+    size_j, size_i = g.sides(columns[3:5])
+    half = 0.5 * (size_j + size_i)  # half the summed lengths and widths
+    worst = _pair_worst(dx, distance, crossed, g.sides(y), g.sides(v[1:]), half, g)
+    worst.reshape(-1)[
+        g.pair_index("self_slice" if len(items) == 1 else "selves")
+    ] = -1.0  # a row against itself scores 1
+    safety = np.negative(worst, out=worst).reshape(-1)
+    if any(g.row_shifts):
+        lane_j, _lane_i = g.sides(lane)
+        beside = _alongside(
+            distance[:during], crossed[: during - 1], lane_j, g.targets(lane), half[0]
+        ).reshape(-1)
+        np.putmask(safety, beside, 0.0)
+        g.mirror_zeros(safety, beside)  # both ways between lane changers
+
+    # What the other resources need: they depend on a player's own action only.
+    speeds = (g.players(v[1:]).sum(axis=0) / (len(t) - 1)).tolist()
+    moved = (g.players(x[-1]) - g.players(x[0])).tolist()
+    scored = []
+    for layout, pair, player in g.layouts:
+        m = len(layout.owner_list)
+        pair_safety = safety[pair : pair + layout.pair_row.size].reshape(-1, m)
+        # Player i's safety in a profile: worst of its row against traffic and the others'
+        # rows (a row against itself scores 1; rows of one player never meet in a profile).
+        between = pair_safety.take(layout.pairs).min(axis=0)
+        if len(layout.source_list) > m:
+            between = np.minimum(between, pair_safety[m:].min(axis=0).take(layout.rows))
+        own = slice(player, player + m)
+        scored.append(Predicted(between, layout.rows, layout.owner_list, speeds[own], moved[own]))
+    return scored
+
+
+def _halves(accels: list[float]) -> list[float]:
+    """Half of each acceleration (the ``a / 2`` of ``x0 + t (v0 + a t / 2)``)."""
+    return [0.5 * a for a in accels]
+
+
+def _floors(accels: list[float]) -> list[float]:
+    """The braking rate each stopping time divides by (never 0)."""
+    return [max(-a, 1e-12) for a in accels]
+
+
+def _stop_times(speeds: list[float], accels: list[float]) -> list[float]:
+    """When each row, braking from ``speeds`` with ``accels``, stops (inf: never)."""
+    return [
+        v / max(-a, 1e-12) if a < 0.0 else math.inf for v, a in zip(speeds, accels, strict=True)
+    ]
+
+
+def _advance(
+    x0: np.ndarray, v0: np.ndarray, rates: np.ndarray, stop: np.ndarray, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Position and speed after holding an acceleration for ``t`` from ``(x0, v0)`` (speed >= 0);
+    ``rates`` is half the acceleration and the acceleration, ``(2, R)``, ``stop`` the time each
+    row would stop braking. Both rates in one product: ``v0 + a t / 2`` and ``v0 + a t``."""
+    te = np.minimum(t, stop)  # time spent moving
+    speeds = rates[:, None, :] * te
+    speeds += v0
+    return x0 + te * speeds[0], np.maximum(speeds[1], 0.0)
+
+
+def _pair_worst(
+    dx: np.ndarray,
+    distance: np.ndarray,
+    crossed: np.ndarray,
+    y: tuple[np.ndarray, np.ndarray],
+    v: tuple[np.ndarray, np.ndarray],
+    half: np.ndarray,
+    g: _Pass,
+) -> np.ndarray:
+    """Minus the worst score over the horizon of every pair (row j, player row i).
+
+    ``dx``: j's position minus i's, per sample, ``distance`` its absolute value; ``crossed``:
+    whether they passed each other between two samples; ``y``: the lateral positions of j and
+    i, per sample, ``v`` their speeds after the first sample; ``half``: half the summed lengths
+    and widths. Vehicles not overlapping laterally score 1 (-1 here).
+    """
+    headway, safe_gap, ttc_ref = g.pair_constants()
+    y_j, y_i = y
+    v_j, v_i = v
+    overlap = np.abs(y_j - y_i) < half[1]
+    later = dx[1:]
+    gap = np.maximum(distance[1:] - half[0], 0.0)
+    # Passing through each other between two samples is a collision too.
+    np.putmask(gap, crossed & overlap[:-1], 0.0)
+    closing = np.maximum((v_i - v_j) * np.sign(later), 0.0)  # > 0: they approach each other
+    # The headway is the rear vehicle's: pulling away from a stopped follower costs nothing.
+    # ``-required``, so that the score is ``-expm1(gap / -required)`` with one negation less.
+    negative = np.where(later > 0.0, v_i, v_j) * -headway
+    negative -= safe_gap
+    negative -= ttc_ref * closing
+    return np.where(overlap[1:], np.expm1(gap / negative), -1.0).max(axis=0)
+
+
+def _alongside(
+    distance: np.ndarray,
+    crossed: np.ndarray,
+    lane_j: np.ndarray,
+    target_i: np.ndarray,
+    half_length: np.ndarray,
+) -> np.ndarray:
+    """Which rows j each lane changer (player row i) is beside in its target lane during the
+    lane change: rows starting in its target lane (``lane_j == target_i``; NaN: no lane
+    change) whose lengths overlap its own at a sample (``distance``, the samples within the
+    lane change) or that pass it between two (``crossed``). Such a pair scores 0, both ways.
+
+    However fast the front end moves a vehicle sideways, and however it turns it, a lane
+    change next to a vehicle of the target lane is a collision.
+    """
+    beside = distance < half_length
+    beside[:-1] |= crossed  # one reduction over the samples for both
+    beside = beside.any(axis=0)
+    beside &= lane_j == target_i
+    return beside
