@@ -7,6 +7,7 @@ time includes the time it waited for a core, its CPU time does not. ``--check`` 
 any row misses. ``--against CHECKOUT`` times the same rows with another checkout's code too
 (a git worktree of an older commit, in a subprocess), round by round in turn with this code,
 and reports both sides and their ratio: on a loaded machine the one comparison that holds.
+``--batch N`` times batch messages of N copies of each state instead (the figures per state).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from qgdm_service.world.codec import decode_error
+from qgdm_service.world.codec import decode_error, encode_batch
 from qgdm_service.world.handler import handle
 from qgdm_service.world.schema import METHODS
 
@@ -143,6 +144,13 @@ def main(argv: list[str]) -> int:
         help="also time the rows with this checkout's code (e.g. `git worktree add DIR COMMIT`), "
         "in turn with this code every round, and report old/new side by side",
     )
+    parser.add_argument(
+        "--batch",
+        type=int,
+        default=1,
+        metavar="N",
+        help="time batch messages of N copies of each state (figures per state)",
+    )
     args = parser.parse_args(argv)
     load_before = os.getloadavg()[0]
     rows = [
@@ -150,6 +158,8 @@ def main(argv: list[str]) -> int:
         for method in args.method or METHODS
         for name, payload in payloads(method).items()
     ]
+    if args.batch > 1:
+        rows = [(n, m, encode_batch([p] * args.batch, "bench")) for n, m, p in rows]
     for _name, _method, payload in rows:
         time_handle(payload, args.warmup)
     per_round = max(1, args.repeat // args.rounds)
@@ -167,7 +177,8 @@ def main(argv: list[str]) -> int:
     finally:
         if other is not None:
             other.close()
-    print(f"decide: handle(payload) in-process, {per_round * args.rounds} calls per row "
+    what = "handle(payload)" if args.batch == 1 else f"handle(batch of {args.batch}) per state"
+    print(f"decide: {what} in-process, {per_round * args.rounds} calls per row "
           f"({args.rounds} interleaved rounds) after {args.warmup} warm-up; "
           f"{platform.python_implementation()} {platform.python_version()}, "
           f"{platform.machine()}")  # fmt: skip
@@ -177,16 +188,17 @@ def main(argv: list[str]) -> int:
           f"{'cpu µs':>8}  result{against}")  # fmt: skip
     missed = 0
     for i, (name, method, payload) in enumerate(rows):
-        wall, cpu = np.concatenate([round_samples[i] for round_samples in samples], axis=1)
+        wall, cpu = np.concatenate([r[i] for r in samples], axis=1) / args.batch
         median, p99 = np.percentile(wall, [50, 99])
         ok = median <= TARGET_MEDIAN_US and p99 <= TARGET_P99_US
         missed += not ok
-        line = (f"{name:<14} {method:<10} {len(payload):>6} {median:>10.1f} {p99:>9.1f} "
+        size = len(payload) // args.batch
+        line = (f"{name:<14} {method:<10} {size:>6} {median:>10.1f} {p99:>9.1f} "
                 f"{np.median(cpu):>8.1f}  {'PASS' if ok else 'MISS'}")  # fmt: skip
         if other is not None and not other.accepted[i]:
             line += f"   {'rejected by the other checkout':>29}"
         elif other is not None:
-            old_wall, old_cpu = np.concatenate([r[i] for r in other_samples], axis=1)
+            old_wall, old_cpu = np.concatenate([r[i] for r in other_samples], axis=1) / args.batch
             line += (f"   {np.median(old_wall):>8.1f} {np.median(old_cpu):>8.1f} "
                      f"{np.median(cpu) / np.median(old_cpu):>11.3f}")  # fmt: skip
         print(line)

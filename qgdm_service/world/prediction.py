@@ -188,6 +188,8 @@ class _Pass:
     """Per game: its first frame vehicle, row, pair and player row in the pass."""
     pair_rows: tuple[np.ndarray, np.ndarray] | None = None
     """Several games: the row j and the player row i of every pair (see ``prepare_pairs``)."""
+    alone: int = 0
+    """One game: its number of player rows (its pairs are broadcast); several: 0."""
 
     def add(self, game: ScenarioGame, params: Params) -> None:
         """The rows of ``game``, scored with ``params``, after those already added."""
@@ -231,8 +233,7 @@ class _Pass:
     def sides(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``values`` (rows last) of the row j and of the player row i of every pair: a game
         alone broadcasts them to ``(rows, m)``, several take them, one pair after the other."""
-        if len(self.layouts) == 1:
-            m = len(self.layouts[0][0].owner_list)
+        if m := self.alone:
             return values[..., :, None], values[..., None, :m]
         assert self.pair_rows is not None, "prepare_pairs() first"
         row_j, row_i = self.pair_rows
@@ -240,20 +241,22 @@ class _Pass:
 
     def players(self, values: np.ndarray) -> np.ndarray:
         """``values`` (rows last) of every player row."""
-        if len(self.layouts) == 1:
-            return values[..., : len(self.layouts[0][0].owner_list)]
+        if self.alone:
+            return values[..., : self.alone]
         return values.take(self.joined("players", 1), axis=-1)
 
     def pair_constants(self) -> Any:
         """Safe headway, safe gap and ttc_ref: floats if the games agree, else per pair."""
-        if all(c == self.constants[0] for c in self.constants):
+        if self.alone or all(c == self.constants[0] for c in self.constants):
             return self.constants[0]
         counts = [layout.pair_row.size for layout, *_ in self.layouts]
         return np.repeat(np.array(self.constants).T, counts, axis=1)
 
     def prepare_pairs(self) -> None:
         """Index every pair's rows (several games only: one alone broadcasts)."""
-        if len(self.layouts) > 1:
+        if len(self.layouts) == 1:
+            self.alone = len(self.layouts[0][0].owner_list)
+        else:
             self.pair_rows = (self.joined("pair_row", 1), self.joined("pair_player", 1))
 
     def pair_index(self, part: str) -> Any:
@@ -269,15 +272,14 @@ class _Pass:
         target = [
             lanes[k] + shift if shift else math.nan for k, shift in enumerate(self.row_shifts)
         ]
-        if len(self.layouts) == 1:
-            return target[: len(self.layouts[0][0].owner_list)]
+        if self.alone:
+            return target[: self.alone]
         assert self.pair_rows is not None, "prepare_pairs() first"
         return np.array(target).take(self.pair_rows[1])
 
     def mirror_zeros(self, safety: np.ndarray, beside: np.ndarray) -> None:
         """Zero the safety of a pair of two player rows (j, i) where (i, j) is ``beside``."""
-        if len(self.layouts) == 1:
-            m = len(self.layouts[0][0].owner_list)
+        if m := self.alone:
             square = slice(0, m * m)
             np.putmask(safety[square].reshape(m, m), beside[square].reshape(m, m).T, 0.0)
         else:
