@@ -56,10 +56,14 @@ def request_budget() -> Budget:
 def decide(state: WorldState, budget: Budget | None = None) -> DecisionMsg:
     """Decide the ego's maneuver for ``state`` with ``state.method`` (WorldError if invalid),
     within ``budget`` (default: a :func:`request_budget` of its own)."""
-    (outcome,) = decide_many([state], budget)
-    if isinstance(outcome, Exception):
-        raise outcome
-    return outcome
+    start = perf_counter_ns()
+    if budget is None:
+        budget = request_budget()
+    staged = _stage(state, start)
+    start = perf_counter_ns()
+    if staged.method.game:
+        staged.payoffs = payoff_array(staged.game, staged.params)
+    return _decision(staged, budget, start)
 
 
 def decide_many(
@@ -84,11 +88,12 @@ def decide_many(
         except Exception as exc:  # reported in the state's place
             staged.append(exc)
     playing = [s for s in staged if isinstance(s, _Staged) and s.method.game]
-    start = perf_counter_ns()
-    payoffs = _payoffs(playing)
-    share = (perf_counter_ns() - start) / max(1, len(playing))
-    for entry, u in zip(playing, payoffs, strict=True):
-        entry.payoffs, entry.elapsed_ns = u, entry.elapsed_ns + share
+    if playing:
+        start = perf_counter_ns()
+        payoffs = _payoffs(playing)
+        share = (perf_counter_ns() - start) / len(playing)
+        for entry, u in zip(playing, payoffs, strict=True):
+            entry.payoffs, entry.elapsed_ns = u, entry.elapsed_ns + share
     return [s if isinstance(s, Exception) else _finish(s, budget) for s in staged]
 
 

@@ -184,8 +184,10 @@ class _Pass:
     ring: list[bool] = field(default_factory=list)
     constants: list[tuple[float, float, float]] = field(default_factory=list)
     """Per game: safe headway, safe gap, ttc_ref."""
-    offsets: list[list[int]] = field(default_factory=lambda: [[], [], [], []])
-    """Per game: its first frame vehicle, row, pair and player row in the pass."""
+    keys: list[tuple[tuple[int, ...], int]] = field(default_factory=list)
+    """Per game: its layout's shape and frame vehicle count."""
+    pair_count: int = 0
+    player_count: int = 0
     pair_rows: tuple[np.ndarray, np.ndarray] | None = None
     """Several games: the row j and the player row i of every pair (see ``prepare_pairs``)."""
     alone: int = 0
@@ -194,19 +196,14 @@ class _Pass:
     def add(self, game: ScenarioGame, params: Params) -> None:
         """The rows of ``game``, scored with ``params``, after those already added."""
         f = game.frame
-        layout = _layout(tuple(map(len, game.actions)), len(f.ids))
+        key = (tuple(map(len, game.actions)), len(f.ids))
+        layout = _layout(*key)
         actions = [a for player in game.actions for a in player]
         m, count = len(actions), len(layout.source_list)
-        if self.layouts:
-            last, (vehicle, row, pair, player) = self.layouts[-1][0], self.offsets
-            vehicle.append(vehicle[-1] + self.frames[-1].shape[1])
-            row.append(row[-1] + len(last.source_list))
-            pair.append(pair[-1] + last.pair_row.size)
-            player.append(player[-1] + len(last.owner_list))
-        else:
-            for offset in self.offsets:
-                offset.append(0)
-        self.layouts.append((layout, self.offsets[2][-1], self.offsets[3][-1]))
+        self.layouts.append((layout, self.pair_count, self.player_count))
+        self.keys.append(key)
+        self.pair_count += layout.pair_row.size
+        self.player_count += m
         speed = f.speed
         self.start_speed += [speed[k] for k in layout.source_list]
         # Traffic (everyone not playing) follows its leader: IDM acceleration from now on.
@@ -223,12 +220,9 @@ class _Pass:
         safe_gap = max(params.safe_gap, MIN_SAFE_GAP)
         self.constants.append((params.safe_headway, safe_gap, params.ttc_ref))
 
-    def joined(self, part: str, offsets: int) -> np.ndarray:
-        """Every game's layout array ``part``, offset by the game's first frame vehicle (0),
-        row (1) or pair (2), end to end."""
-        parts = [getattr(layout, part) for layout, *_ in self.layouts]
-        counts = [p.size for p in parts]
-        return np.concatenate(parts) + np.repeat(self.offsets[offsets], counts)
+    def joined(self, part: str) -> np.ndarray:
+        """Layout array ``part`` of every game, end to end, in the pass's numbers."""
+        return _joined(tuple(self.keys))[part]
 
     def sides(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``values`` (rows last) of the row j and of the player row i of every pair: a game
@@ -243,7 +237,7 @@ class _Pass:
         """``values`` (rows last) of every player row."""
         if self.alone:
             return values[..., : self.alone]
-        return values.take(self.joined("players", 1), axis=-1)
+        return values.take(self.joined("players"), axis=-1)
 
     def pair_constants(self) -> Any:
         """Safe headway, safe gap and ttc_ref: floats if the games agree, else per pair."""
@@ -257,13 +251,13 @@ class _Pass:
         if len(self.layouts) == 1:
             self.alone = len(self.layouts[0][0].owner_list)
         else:
-            self.pair_rows = (self.joined("pair_row", 1), self.joined("pair_player", 1))
+            self.pair_rows = (self.joined("pair_row"), self.joined("pair_player"))
 
     def pair_index(self, part: str) -> Any:
         """Layout array ``part`` (pair numbers) of every game, in the pass's pair numbers."""
         if len(self.layouts) == 1:
             return getattr(self.layouts[0][0], part)
-        return self.joined(part, 2)
+        return self.joined(part)
 
     def targets(self, lane: np.ndarray) -> Any:
         """The lane each player row moves to, NaN if it keeps its lane, of every pair's player
@@ -283,8 +277,41 @@ class _Pass:
             square = slice(0, m * m)
             np.putmask(safety[square].reshape(m, m), beside[square].reshape(m, m).T, 0.0)
         else:
-            played = self.joined("played", 2)
-            safety[played[beside.take(self.joined("mirror", 2))]] = 0.0
+            played = self.joined("played")
+            safety[played[beside.take(self.joined("mirror"))]] = 0.0
+
+
+_NUMBERED_BY = {
+    "source": "vehicles",
+    "pair_row": "rows",
+    "pair_player": "rows",
+    "players": "rows",
+    "selves": "pairs",
+    "played": "pairs",
+    "mirror": "pairs",
+}
+"""Each layout array that numbers something, and what: frame vehicles, rows or pairs."""
+
+
+@lru_cache(maxsize=256)
+def _joined(keys: tuple[tuple[tuple[int, ...], int], ...]) -> dict[str, np.ndarray]:
+    """The layout arrays of the games of ``keys`` (shape, frame vehicles) end to end, each game's
+    numbers offset by the vehicles, rows or pairs of the games before it (a pass of games
+    laid out alike, as a batch of one step often is, reuses them)."""
+    layouts = [_layout(*key) for key in keys]
+    sizes = {
+        "vehicles": [count for _shape, count in keys],
+        "rows": [len(layout.source_list) for layout in layouts],
+        "pairs": [layout.pair_row.size for layout in layouts],
+    }
+    starts = {k: list(itertools.accumulate(v[:-1], initial=0)) for k, v in sizes.items()}
+    out = {}
+    for part, numbered in _NUMBERED_BY.items():
+        parts = [getattr(layout, part) for layout in layouts]
+        offsets = np.repeat(np.array(starts[numbered]), [p.size for p in parts])
+        out[part] = np.concatenate(parts) + offsets
+        out[part].setflags(write=False)
+    return out
 
 
 def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> list[Predicted]:
@@ -302,7 +329,7 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
     if len(items) == 1:
         columns = g.frames[0].take(g.layouts[0][0].source, axis=1)
     else:
-        columns = np.concatenate(g.frames, axis=1).take(g.joined("source", 0), axis=1)
+        columns = np.concatenate(g.frames, axis=1).take(g.joined("source"), axis=1)
     x0, y0, v0, length, _width, lane = columns
     # Time first, (K+1, R): reductions over time run along the fast axis.
     accels, entry, start_speed = g.accels, g.entry, g.start_speed
