@@ -8,8 +8,10 @@ equilibrium. A game can have several QREs at one ``lam``; :func:`logit_qre` retu
 point of the principal branch at ``lam`` (as Gambit's ``logit_solve_lambda`` does), found by
 pseudo-arclength continuation from ``lam = 0``, so the answer is unique and deterministic.
 
-Unknowns: per player the log-odds ``y_i[a] = log sigma_i(a) / sigma_i(0)`` for ``a >= 1``;
-equations ``H = y - lam · D(y)``, with ``D_i[a] = V_i(a) - V_i(0)``.
+The continuation costs 30-45 Newton evaluations. Most games met on the road have one QRE at
+``lam``, which is then the branch's point: for 2x2 and 2x2x2 games :func:`logit_qre` first
+tries to prove that (:mod:`.qre_unique`) and, where it can, solves for that point directly, in
+microseconds; where it cannot (several QREs, or a bound too weak) it traces the branch.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 
 from .budget import UNLIMITED, Budget
 from .game import GameError
+from .qre_unique import TOL, sigmoid, solve, unique_pair, unique_triple
 
 QRE_LAMBDA = 10.0
 """The rationality of ``cg-qre``, per unit of payoff (the driving payoffs lie in [0, 1]).
@@ -31,7 +34,6 @@ still err between near ties, between uniform play (``lam = 0``, cg-epd) and a Na
 equilibrium (``lam -> inf``, close to cg-ms)."""
 _TRACE_TOL = 1e-4
 """Newton move below which a traced point is on the branch (the point at ``lam``: 1e-12)."""
-_TOL = 1e-12
 _MAX_CORRECTIONS = 6
 _MAX_STEPS = 400
 _MIN_STEP = 1e-7
@@ -152,14 +154,14 @@ class _BinaryGame:
 
     def strategies(self, y: list[float]) -> list[list[float]]:
         """Each player's mixed strategy from its log-odds of action 1."""
-        return [[_sigmoid(-v), _sigmoid(v)] for v in y]
+        return [[sigmoid(-v), sigmoid(v)] for v in y]
 
     def system(
         self, y: list[float], lam: float
     ) -> tuple[list[float], list[list[float]], list[float]]:
         """``H(y, lam)``, its Jacobian in ``y`` and ``D(y)``, as :meth:`_Game.system`."""
         n = self.m
-        p = [_sigmoid(v) for v in y]
+        p = [sigmoid(v) for v in y]
         slope = [pj * (1.0 - pj) for pj in p]
         mono = [1.0] * (1 << n)  # mono[S] = prod_{j in S} p_j
         for s in range(1, 1 << n):
@@ -177,41 +179,6 @@ class _BinaryGame:
         return [y[i] - lam * d[i] for i in range(n)], jac, d
 
 
-def _sigmoid(v: float) -> float:
-    if v < -700.0:
-        return 0.0
-    return 1.0 / (1.0 + math.exp(-v))
-
-
-def _solve(a: list[list[float]], b: list[float]) -> list[float]:
-    """``a x = b`` by Gaussian elimination with partial pivoting (a is small and square)."""
-    size = len(b)
-    rows = [[*a[r], b[r]] for r in range(size)]
-    for col in range(size):
-        pivot, best = col, abs(rows[col][col])
-        for r in range(col + 1, size):
-            if abs(rows[r][col]) > best:
-                pivot, best = r, abs(rows[r][col])
-        if best < 1e-300:
-            raise np.linalg.LinAlgError("singular")
-        rows[col], rows[pivot] = rows[pivot], rows[col]
-        top = rows[col]
-        head = top[col]
-        for r in range(col + 1, size):
-            row = rows[r]
-            f = row[col] / head
-            if f:
-                row[col:] = [x - f * t for x, t in zip(row[col:], top[col:], strict=True)]
-    x = [0.0] * size
-    for r in range(size - 1, -1, -1):
-        row = rows[r]
-        total = row[size]
-        for c in range(r + 1, size):
-            total -= row[c] * x[c]
-        x[r] = total / row[r]
-    return x
-
-
 def _unit(v: list[float]) -> list[float]:
     norm = math.sqrt(sum(x * x for x in v))
     return [x / norm for x in v]
@@ -220,12 +187,22 @@ def _unit(v: list[float]) -> list[float]:
 def logit_qre(
     payoffs: np.ndarray, lam: float = QRE_LAMBDA, budget: Budget = UNLIMITED
 ) -> list[np.ndarray]:
-    """Each player's strategy in the principal-branch logit QRE at ``lam`` (>= 0); the
-    continuation checks ``budget``'s deadline at every step (BudgetExceeded)."""
+    """Each player's strategy in the principal-branch logit QRE at ``lam`` (>= 0): directly
+    where the game provably has one QRE there, else by continuation, which checks
+    ``budget``'s deadline at every step (BudgetExceeded)."""
     if not (math.isfinite(lam) and lam >= 0.0):
         raise GameError(f"qre: lambda must be a finite number >= 0, got {lam}")
     if lam == 0.0:
         return [np.full(k, 1.0 / k) for k in payoffs.shape[1:]]
+    budget.check()
+    if payoffs.shape == (2, 2, 2):
+        found = unique_pair(payoffs, lam)
+        if found is not None:
+            return [np.array(s) for s in found]
+    if payoffs.shape == (3, 2, 2, 2):
+        found = unique_triple(payoffs, lam)
+        if found is not None:
+            return [np.array(s) for s in found]
     shape = payoffs.shape[1:]
     game = _BinaryGame(payoffs) if all(k == 2 for k in shape) else _Game(payoffs)
     return [np.array(s) for s in game.strategies(_branch_point(game, lam, budget))]
@@ -256,7 +233,7 @@ def _branch_point(game: _Game | _BinaryGame, end: float, budget: Budget) -> list
             step = (end - z[-1]) / tangent[-1]
         guess = [zi + step * ti for zi, ti in zip(z, tangent, strict=True)]
         moved, decel = _corrected(
-            game, guess, at_end if last else tangent, _TOL if last else _TRACE_TOL
+            game, guess, at_end if last else tangent, TOL if last else _TRACE_TOL
         )
         if moved is None:
             step /= _MAX_ACCEL
@@ -268,7 +245,7 @@ def _branch_point(game: _Game | _BinaryGame, end: float, budget: Budget) -> list
             return point[:-1]
         # The tangent: the null vector of [J_y | -D], oriented like the previous one.
         jacobian = [[*row, -dr] for row, dr in zip(jy, d, strict=True)] + [tangent]
-        tangent = _unit(_solve(jacobian, [0.0] * m + [1.0]))
+        tangent = _unit(solve(jacobian, [0.0] * m + [1.0]))
         z = point
         step = min(step / max(decel, 1.0 / _MAX_ACCEL), _MAX_STEP)
     raise GameError(f"qre: the principal branch did not reach lambda = {end}")
@@ -293,7 +270,7 @@ def _corrected(
         jacobian = [[*row, -dr] for row, dr in zip(jy, d, strict=True)] + [normal]
         along = sum(t * (zi - gi) for t, zi, gi in zip(normal, z, guess, strict=True))
         try:
-            delta = _solve(jacobian, [-x for x in h] + [-along])
+            delta = solve(jacobian, [-x for x in h] + [-along])
         except np.linalg.LinAlgError:
             break
         z = [zi + di for zi, di in zip(z, delta, strict=True)]

@@ -1,0 +1,256 @@
+"""The logit QRE of a small game that provably has only one, solved directly (for :mod:`.qre`).
+
+At a rationality ``lam`` where a game has a single logit QRE, that QRE is the principal
+branch's point, and no continuation is needed to find it. These tests prove uniqueness for
+2x2 and 2x2x2 games (box sweeps that contain every QRE, then a contraction bound on the box)
+and solve for the point by Newton, in microseconds; where a test cannot prove it (several QREs,
+or a bound too weak) it answers None and :mod:`.qre` traces the branch. Also the scalar
+numerics both modules share. Games of 2-action players, ``p_j = sigma_j(1)``; ``D_i`` is
+player i's expected payoff advantage of action 1 (as in :mod:`.qre`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TOL = 1e-12
+"""The Newton move at which a QRE is solved."""
+
+
+def sigmoid(v: float) -> float:
+    """``1 / (1 + e^-v)``, 0 far below (no overflow)."""
+    if v < -700.0:
+        return 0.0
+    return 1.0 / (1.0 + math.exp(-v))
+
+
+def solve(a: list[list[float]], b: list[float]) -> list[float]:
+    """``a x = b`` by Gaussian elimination with partial pivoting (a is small and square;
+    3x3, the augmented system of a 2x2 game, by Cramer's rule)."""
+    size = len(b)
+    if size == 3:
+        return _solve3(a, b)
+    rows = [[*a[r], b[r]] for r in range(size)]
+    for col in range(size):
+        pivot, best = col, abs(rows[col][col])
+        for r in range(col + 1, size):
+            if abs(rows[r][col]) > best:
+                pivot, best = r, abs(rows[r][col])
+        if best < 1e-300:
+            raise np.linalg.LinAlgError("singular")
+        rows[col], rows[pivot] = rows[pivot], rows[col]
+        top = rows[col]
+        head = top[col]
+        for r in range(col + 1, size):
+            row = rows[r]
+            f = row[col] / head
+            if f:
+                row[col:] = [x - f * t for x, t in zip(row[col:], top[col:], strict=True)]
+    x = [0.0] * size
+    for r in range(size - 1, -1, -1):
+        row = rows[r]
+        total = row[size]
+        for c in range(r + 1, size):
+            total -= row[c] * x[c]
+        x[r] = total / row[r]
+    return x
+
+
+def _solve3(a: list[list[float]], b: list[float]) -> list[float]:
+    """``a x = b`` for a 3x3 ``a``, by Cramer's rule."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    b0, b1, b2 = b
+    m0, m1, m2 = a11 * a22 - a12 * a21, a10 * a22 - a12 * a20, a10 * a21 - a11 * a20
+    det = a00 * m0 - a01 * m1 + a02 * m2
+    if abs(det) < 1e-300:
+        raise np.linalg.LinAlgError("singular")
+    x0 = b0 * m0 - a01 * (b1 * a22 - a12 * b2) + a02 * (b1 * a21 - a11 * b2)
+    x1 = a00 * (b1 * a22 - a12 * b2) - b0 * m1 + a02 * (a10 * b2 - b1 * a20)
+    x2 = a00 * (a11 * b2 - b1 * a21) - a01 * (a10 * b2 - b1 * a20) + b0 * m2
+    return [x0 / det, x1 / det, x2 / det]
+
+
+_SLACK = 1e-12
+"""Each bound of the box is widened by this much: a rounding error never drops a QRE."""
+
+
+_SWEEPS = 60
+"""Most box-shrinking sweeps of a 2x2 game's uniqueness test (scalar: cheap)."""
+_STALL = 0.98
+"""A sweep that leaves more than this share of the box's width: the box will not shrink."""
+_TRIPLE_SWEEPS = 12
+_TRIPLE_STALL = 0.9
+"""The same for a 2x2x2 game, whose sweeps cost more: it gives up sooner."""
+_ROOT_STEPS = 200
+
+
+def unique_pair(payoffs: np.ndarray, lam: float) -> list[list[float]] | None:
+    """Both strategies of a 2x2 game's logit QRE at ``lam`` if it is provably the only one,
+    else None: the test of
+    :func:`unique_triple` for two players, where it reduces to one dimension.
+
+    With ``D_0 = a_0 + b_0 p_1`` and ``D_1 = a_1 + b_1 p_0``, the QREs are the roots of
+    ``F(y) = y - lam · D_0(p_1(y))``, ``y`` player 0's log-odds and ``p_1(y) = sigmoid(lam ·
+    D_1(sigmoid(y)))``; ``F' = 1 - lam^2 b_0 b_1 sigma_0' sigma_1'``. If ``b_0 b_1 <= 0``,
+    ``F' >= 1``: one root. Otherwise the box sweeps shrink to ``[r_min, r_max]`` of the roots
+    (the sweeps are the monotone iteration of an increasing map), and ``F' > 0`` on the box
+    proves one root. The root is then bracketed and found by safeguarded Newton.
+    """
+    (u00, u01), (u10, u11) = payoffs[0].tolist()
+    (v00, v01), (v10, v11) = payoffs[1].tolist()
+    a0, a1 = u10 - u00, v01 - v00
+    b0, b1 = u11 - u01 - a0, v11 - v10 - a1
+    lo0, hi0, lo1, hi1 = 0.0, 1.0, 0.0, 1.0
+    if b0 * b1 > 0.0:
+        width, coupling = 2.0, lam * lam * b0 * b1
+        for _ in range(_SWEEPS):
+            low, high = sorted((sigmoid(lam * (a0 + b0 * lo1)), sigmoid(lam * (a0 + b0 * hi1))))
+            lo0, hi0, slope0 = max(lo0, low - _SLACK), min(hi0, high + _SLACK), _peak(low, high)
+            low, high = sorted((sigmoid(lam * (a1 + b1 * lo0)), sigmoid(lam * (a1 + b1 * hi0))))
+            lo1, hi1, slope1 = max(lo1, low - _SLACK), min(hi1, high + _SLACK), _peak(low, high)
+            if coupling * slope0 * slope1 < 1.0:
+                break
+            shrunk = hi0 - lo0 + hi1 - lo1
+            if shrunk > _STALL * width:
+                return None
+            width = shrunk
+        else:
+            return None
+    left = lam * (a0 + min(b0, 0.0)) - 1.0  # F(left) < 0 < F(right)
+    right = lam * (a0 + max(b0, 0.0)) + 1.0
+    y = min(max(_logit(0.5 * (lo0 + hi0)), left), right)
+    for _ in range(_ROOT_STEPS):
+        p0 = sigmoid(y)
+        d1 = a1 + b1 * p0
+        p1 = sigmoid(lam * d1)
+        f = y - lam * (a0 + b0 * p1)
+        if f > 0.0:
+            right = y
+        else:
+            left = y
+        slope = 1.0 - lam * lam * b0 * b1 * p0 * (1.0 - p0) * p1 * (1.0 - p1)
+        target = y - f / slope if slope > 0.0 else left - 1.0
+        if not left < target < right:
+            target = 0.5 * (left + right)
+        move, y = abs(target - y), target
+        if move < TOL:
+            x1 = lam * (a1 + b1 * sigmoid(y))
+            return [[sigmoid(-y), sigmoid(y)], [sigmoid(-x1), sigmoid(x1)]]
+    return None
+
+
+def _peak(low: float, high: float) -> float:
+    """The largest ``q (1 - q)`` for ``q`` in ``[low, high]``: a bound on a sigmoid's slope."""
+    if low <= 0.5 <= high:
+        return 0.25
+    return max(low * (1.0 - low), high * (1.0 - high))
+
+
+def unique_triple(payoffs: np.ndarray, lam: float) -> list[list[float]] | None:
+    """The strategies of a 2x2x2 game's logit QRE at ``lam`` if it is provably the only one,
+    else None.
+
+    Every QRE is a fixed point of ``T_i(p) = sigmoid(lam · D_i(p))`` (``p_j = sigma_j(1)``),
+    so every QRE lies in the box the sweeps ``B ← B ∩ T(B)`` shrink ``[0, 1]^3`` to (``D_i``
+    is bilinear in the others' ``p``: its range over a box is that over the corners). If on
+    ``B`` the bounds ``|dT_i/dp_j| <= M_ij`` give ``M x < x`` for some ``x > 0`` (spectral
+    radius below 1), ``T`` is a contraction there (in a weighted max-norm): one fixed point,
+    the game's only QRE at ``lam`` and so the principal branch's point. Newton from the box's
+    centre then solves it to 1e-12.
+    """
+    # per player i, others j < k: D_i = c + cj p_j + ck p_k + cjk p_j p_k, from the gains
+    # g[bj][bk] of action 1 over action 0 against the others' pure actions
+    u0, u1, u2 = payoffs.tolist()
+    gains = (
+        [[u0[1][b][c] - u0[0][b][c] for c in (0, 1)] for b in (0, 1)],
+        [[u1[b][1][c] - u1[b][0][c] for c in (0, 1)] for b in (0, 1)],
+        [[u2[b][c][1] - u2[b][c][0] for c in (0, 1)] for b in (0, 1)],
+    )
+    players = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
+    forms = [
+        (i, j, k, g00, g10 - g00, g01 - g00, g11 - g10 - g01 + g00)
+        for (i, j, k), ((g00, g01), (g10, g11)) in zip(players, gains, strict=True)
+    ]
+    lo, hi = [0.0, 0.0, 0.0], [1.0, 1.0, 1.0]
+    width = 3.0
+    for _ in range(_TRIPLE_SWEEPS):
+        bound = []
+        for i, j, k, c, cj, ck, cjk in forms:
+            values = [
+                c + cj * pj + ck * pk + cjk * pj * pk
+                for pj in (lo[j], hi[j])
+                for pk in (lo[k], hi[k])
+            ]
+            low, high = sigmoid(lam * min(values)), sigmoid(lam * max(values))
+            lo[i], hi[i] = max(lo[i], low - _SLACK), min(hi[i], high + _SLACK)
+            slope = lam * _peak(low, high)
+            bound.append(
+                (
+                    i,
+                    j,
+                    k,
+                    slope * max(abs(cj + cjk * lo[k]), abs(cj + cjk * hi[k])),
+                    slope * max(abs(ck + cjk * lo[j]), abs(ck + cjk * hi[j])),
+                )
+            )
+        if _contracts(bound):
+            return _triple_newton(forms, lam, lo, hi)
+        shrunk = sum(hi) - sum(lo)
+        if shrunk > _TRIPLE_STALL * width:
+            return None
+        width = shrunk
+    return None
+
+
+def _contracts(bound: list[tuple[int, int, int, float, float]]) -> bool:
+    """Whether ``M x < x`` for some ``x > 0`` (Collatz-Wielandt: the spectral radius of ``M``
+    is below 1), ``M`` given by rows ``(i, j, k, M_ij, M_ik)``, found by power iteration."""
+    x = [1.0, 1.0, 1.0]
+    for _ in range(4):
+        mx = [0.0, 0.0, 0.0]
+        for i, j, k, mij, mik in bound:
+            mx[i] = mij * x[j] + mik * x[k]
+        if all(v < xi for v, xi in zip(mx, x, strict=True)):
+            return True
+        top = max(mx)
+        x = [max(v / top, 1e-12) for v in mx]
+    return False
+
+
+def _triple_newton(
+    forms: list[tuple[int, int, int, float, float, float, float]],
+    lam: float,
+    lo: list[float],
+    hi: list[float],
+) -> list[list[float]] | None:
+    """Newton on ``y_i = lam · D_i(p)`` from the box's centre to a move below 1e-12; None if
+    it does not converge inside the box."""
+    y = [_logit(0.5 * (low + high)) for low, high in zip(lo, hi, strict=True)]
+    for _ in range(_ROOT_STEPS):
+        p = [sigmoid(v) for v in y]
+        slope = [v * (1.0 - v) for v in p]
+        h, jac = [0.0, 0.0, 0.0], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+        for i, j, k, c, cj, ck, cjk in forms:
+            h[i] = y[i] - lam * (c + cj * p[j] + ck * p[k] + cjk * p[j] * p[k])
+            jac[i][j] = -lam * (cj + cjk * p[k]) * slope[j]
+            jac[i][k] = -lam * (ck + cjk * p[j]) * slope[k]
+        try:
+            delta = solve(jac, [-v for v in h])
+        except np.linalg.LinAlgError:
+            return None
+        y = [yi + di for yi, di in zip(y, delta, strict=True)]
+        if math.sqrt(sum(v * v for v in delta)) < TOL:
+            inside = all(
+                low - 1e-9 <= sigmoid(v) <= high + 1e-9
+                for v, low, high in zip(y, lo, hi, strict=True)
+            )
+            return [[sigmoid(-v), sigmoid(v)] for v in y] if inside else None
+    return None
+
+
+def _logit(p: float) -> float:
+    """The log-odds of ``p``, clipped away from 0 and 1."""
+    p = min(max(p, 1e-300), 1.0 - 1e-16)
+    return math.log(p) - math.log1p(-p)
