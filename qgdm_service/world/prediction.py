@@ -28,57 +28,12 @@ from typing import Any
 import numpy as np
 
 from .games.base import ScenarioGame
+from .layout import Layout, end_to_end, layout_of
 from .models.idm import resolved_idm, traffic_accels
 from .params import Params
 
 MIN_SAFE_GAP = 0.1
 """Floor of the safe gap, m (keeps the safety score defined at standstill with s0 = 0)."""
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class _Layout:
-    """Where a game of a given shape, among a given number of frame vehicles, keeps its rows.
-
-    One row per player action (player i's trajectory under action ``a``) then one per other
-    vehicle; one pair per (row j, player row i), in C order over ``(rows, m)``, so the pairs of
-    two player rows come first.
-    """
-
-    source: np.ndarray  # each row's frame vehicle
-    source_list: list[int]
-    owner_list: list[int]  # each player row's player
-    rows: np.ndarray  # (P, n): each profile's row per player (profiles in C order)
-    pairs: np.ndarray  # (n_j, P, n_i): the pair (row of j, row of i) of each profile
-    pair_row: np.ndarray  # each pair's row j
-    pair_player: np.ndarray  # each pair's player row i
-    players: np.ndarray  # the player rows
-    selves: np.ndarray  # the pair of each player row with itself
-    self_slice: slice  # the same, as a slice
-    played: np.ndarray  # the pairs of two player rows (j, i)
-    mirror: np.ndarray  # for each of those, the pair (i, j)
-
-
-@lru_cache(maxsize=256)
-def _layout(shape: tuple[int, ...], count: int) -> _Layout:
-    """The rows and pairs of a game of ``shape`` among ``count`` frame vehicles (players
-    first)."""
-    n = len(shape)
-    owner = np.repeat(np.arange(n), shape)
-    source = np.concatenate((owner, np.arange(n, count)))
-    m, r = len(owner), len(source)
-    offsets = np.concatenate(([0], np.cumsum(shape)[:-1]))
-    rows = np.indices(shape).reshape(n, -1).T + offsets
-    pairs = rows.T[:, :, None] * m + rows[None, :, :]  # (n_j, P, n_i)
-    pair_row, pair_player = np.divmod(np.arange(r * m), m)
-    players = np.arange(m)
-    mirror = pair_player[: m * m] * m + pair_row[: m * m]
-    arrays = (rows, pairs, pair_row, pair_player, players, players * (m + 1), np.arange(m * m))
-    for array in (source, *arrays, mirror):
-        array.setflags(write=False)
-    return _Layout(
-        source, source.tolist(), owner.tolist(), *arrays[:6], slice(0, m * m, m + 1), *arrays[6:],
-        mirror,
-    )  # fmt: skip
 
 
 @lru_cache(maxsize=64)
@@ -173,7 +128,7 @@ class _Pass:
     """The rows of the games of one pass, as Python lists (one array each, later)."""
 
     two_phase: bool
-    layouts: list[tuple[_Layout, int, int]] = field(default_factory=list)
+    layouts: list[tuple[Layout, int, int]] = field(default_factory=list)
     """Each game's layout, its first pair and first player row in the pass."""
     frames: list[np.ndarray] = field(default_factory=list)
     accels: list[float] = field(default_factory=list)
@@ -197,7 +152,7 @@ class _Pass:
         """The rows of ``game``, scored with ``params``, after those already added."""
         f = game.frame
         key = (tuple(map(len, game.actions)), len(f.ids))
-        layout = _layout(*key)
+        layout = layout_of(*key)
         actions = [a for player in game.actions for a in player]
         m, count = len(actions), len(layout.source_list)
         self.layouts.append((layout, self.pair_count, self.player_count))
@@ -222,7 +177,7 @@ class _Pass:
 
     def joined(self, part: str) -> np.ndarray:
         """Layout array ``part`` of every game, end to end, in the pass's numbers."""
-        return _joined(tuple(self.keys))[part]
+        return end_to_end(tuple(self.keys))[part]
 
     def sides(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``values`` (rows last) of the row j and of the player row i of every pair: a game
@@ -279,39 +234,6 @@ class _Pass:
         else:
             played = self.joined("played")
             safety[played[beside.take(self.joined("mirror"))]] = 0.0
-
-
-_NUMBERED_BY = {
-    "source": "vehicles",
-    "pair_row": "rows",
-    "pair_player": "rows",
-    "players": "rows",
-    "selves": "pairs",
-    "played": "pairs",
-    "mirror": "pairs",
-}
-"""Each layout array that numbers something, and what: frame vehicles, rows or pairs."""
-
-
-@lru_cache(maxsize=256)
-def _joined(keys: tuple[tuple[tuple[int, ...], int], ...]) -> dict[str, np.ndarray]:
-    """The layout arrays of the games of ``keys`` (shape, frame vehicles) end to end, each game's
-    numbers offset by the vehicles, rows or pairs of the games before it (a pass of games
-    laid out alike, as a batch of one step often is, reuses them)."""
-    layouts = [_layout(*key) for key in keys]
-    sizes = {
-        "vehicles": [count for _shape, count in keys],
-        "rows": [len(layout.source_list) for layout in layouts],
-        "pairs": [layout.pair_row.size for layout in layouts],
-    }
-    starts = {k: list(itertools.accumulate(v[:-1], initial=0)) for k, v in sizes.items()}
-    out = {}
-    for part, numbered in _NUMBERED_BY.items():
-        parts = [getattr(layout, part) for layout in layouts]
-        offsets = np.repeat(np.array(starts[numbered]), [p.size for p in parts])
-        out[part] = np.concatenate(parts) + offsets
-        out[part].setflags(write=False)
-    return out
 
 
 def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> list[Predicted]:
@@ -377,18 +299,42 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
     # What the other resources need: they depend on a player's own action only.
     speeds = (g.players(v[1:]).sum(axis=0) / (len(t) - 1)).tolist()
     moved = (g.players(x[-1]) - g.players(x[0])).tolist()
-    scored = []
-    for layout, pair, player in g.layouts:
-        m = len(layout.owner_list)
-        pair_safety = safety[pair : pair + layout.pair_row.size].reshape(-1, m)
-        # Player i's safety in a profile: worst of its row against traffic and the others'
-        # rows (a row against itself scores 1; rows of one player never meet in a profile).
-        between = pair_safety.take(layout.pairs).min(axis=0)
+    # Player i's safety in a profile: worst of its row against traffic and the others' rows
+    # (a row against itself scores 1; rows of one player never meet in a profile).
+    between = _between(safety, g)
+    return [
+        Predicted(b, layout.rows, layout.owner_list, speeds[p : p + len(layout.owner_list)],
+                  moved[p : p + len(layout.owner_list)])
+        for b, (layout, _pair, p) in zip(between, g.layouts, strict=True)
+    ]  # fmt: skip
+
+
+def _between(safety: np.ndarray, g: _Pass) -> list[np.ndarray]:
+    """Per game, ``(P, n)``: each player's worst pair safety in each profile (``safety``: per
+    pair of the pass); games laid out alike are reduced together."""
+    if m := g.alone:
+        layout = g.layouts[0][0]
+        pairs = safety.reshape(-1, m)
+        worst = pairs.take(layout.pairs).min(axis=0)
         if len(layout.source_list) > m:
-            between = np.minimum(between, pair_safety[m:].min(axis=0).take(layout.rows))
-        own = slice(player, player + m)
-        scored.append(Predicted(between, layout.rows, layout.owner_list, speeds[own], moved[own]))
-    return scored
+            worst = np.minimum(worst, pairs[m:].min(axis=0).take(layout.rows))
+        return [worst]
+    alike: dict[tuple[tuple[int, ...], int], list[int]] = {}
+    for index, key in enumerate(g.keys):
+        alike.setdefault(key, []).append(index)
+    out: list[np.ndarray] = [safety] * len(g.keys)
+    for indices in alike.values():
+        layout = g.layouts[indices[0]][0]
+        m, size = len(layout.owner_list), layout.pair_row.size
+        starts = np.array([g.layouts[i][1] for i in indices])
+        blocks = safety.take(starts[:, None] + np.arange(size))
+        worst = blocks.take(layout.pairs, axis=1).min(axis=1)  # (games, P, n)
+        if len(layout.source_list) > m:
+            traffic = blocks.reshape(len(indices), -1, m)[:, m:].min(axis=1)
+            worst = np.minimum(worst, traffic.take(layout.rows, axis=1))
+        for i, w in zip(indices, worst, strict=True):
+            out[i] = w
+    return out
 
 
 def _halves(accels: list[float]) -> list[float]:
