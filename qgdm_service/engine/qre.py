@@ -23,7 +23,7 @@ import numpy as np
 
 from .budget import UNLIMITED, Budget
 from .game import GameError
-from .qre_unique import TOL, sigmoid, solve, unique_pair, unique_triple
+from .qre_unique import TOL, sigmoid, solve, triple_forms, unique_pair, unique_triple
 
 QRE_LAMBDA = 10.0
 """The rationality of ``cg-qre``, per unit of payoff (the driving payoffs lie in [0, 1]).
@@ -179,6 +179,64 @@ class _BinaryGame:
         return [y[i] - lam * d[i] for i in range(n)], jac, d
 
 
+class _PairGame:
+    """A 2x2 game, ``D_0 = a_0 + b_0 p_1`` and ``D_1 = a_1 + b_1 p_0`` (``p_j = sigma_j(1)``):
+    :class:`_BinaryGame`'s system written out for two players, about twice as fast."""
+
+    __slots__ = ("a0", "a1", "b0", "b1", "m")
+
+    def __init__(self, payoffs: np.ndarray) -> None:
+        (u00, u01), (u10, u11) = payoffs[0].tolist()
+        (v00, v01), (v10, v11) = payoffs[1].tolist()
+        self.m = 2
+        self.a0, self.a1 = u10 - u00, v01 - v00
+        self.b0, self.b1 = u11 - u01 - self.a0, v11 - v10 - self.a1
+
+    def strategies(self, y: list[float]) -> list[list[float]]:
+        """Each player's mixed strategy from its log-odds of action 1."""
+        return [[sigmoid(-v), sigmoid(v)] for v in y]
+
+    def system(
+        self, y: list[float], lam: float
+    ) -> tuple[list[float], list[list[float]], list[float]]:
+        """``H(y, lam)``, its Jacobian in ``y`` and ``D(y)``, as :meth:`_Game.system`."""
+        y0, y1 = y
+        p0, p1 = sigmoid(y0), sigmoid(y1)
+        d0, d1 = self.a0 + self.b0 * p1, self.a1 + self.b1 * p0
+        jac = [[1.0, -lam * self.b0 * p1 * (1.0 - p1)], [-lam * self.b1 * p0 * (1.0 - p0), 1.0]]
+        return [y0 - lam * d0, y1 - lam * d1], jac, [d0, d1]
+
+
+class _TripleGame:
+    """A 2x2x2 game as three bilinear :data:`~.qre_unique.Form`: :class:`_BinaryGame`'s
+    system written out for three players, about twice as fast."""
+
+    __slots__ = ("forms", "m")
+
+    def __init__(self, payoffs: np.ndarray) -> None:
+        self.forms = triple_forms(payoffs)
+        self.m = 3
+
+    def strategies(self, y: list[float]) -> list[list[float]]:
+        """Each player's mixed strategy from its log-odds of action 1."""
+        return [[sigmoid(-v), sigmoid(v)] for v in y]
+
+    def system(
+        self, y: list[float], lam: float
+    ) -> tuple[list[float], list[list[float]], list[float]]:
+        """``H(y, lam)``, its Jacobian in ``y`` and ``D(y)``, as :meth:`_Game.system`."""
+        p = [sigmoid(v) for v in y]
+        slope = [v * (1.0 - v) for v in p]
+        h, d = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        jac = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+        for i, j, k, c, cj, ck, cjk in self.forms:
+            d[i] = c + cj * p[j] + ck * p[k] + cjk * p[j] * p[k]
+            h[i] = y[i] - lam * d[i]
+            jac[i][j] = -lam * (cj + cjk * p[k]) * slope[j]
+            jac[i][k] = -lam * (ck + cjk * p[j]) * slope[k]
+        return h, jac, d
+
+
 def _unit(v: list[float]) -> list[float]:
     norm = math.sqrt(sum(x * x for x in v))
     return [x / norm for x in v]
@@ -204,11 +262,18 @@ def logit_qre(
         if found is not None:
             return [np.array(s) for s in found]
     shape = payoffs.shape[1:]
-    game = _BinaryGame(payoffs) if all(k == 2 for k in shape) else _Game(payoffs)
+    if payoffs.shape == (2, 2, 2):
+        game = _PairGame(payoffs)
+    elif payoffs.shape == (3, 2, 2, 2):
+        game = _TripleGame(payoffs)
+    else:
+        game = _BinaryGame(payoffs) if all(k == 2 for k in shape) else _Game(payoffs)
     return [np.array(s) for s in game.strategies(_branch_point(game, lam, budget))]
 
 
-def _branch_point(game: _Game | _BinaryGame, end: float, budget: Budget) -> list[float]:
+def _branch_point(
+    game: _Game | _BinaryGame | _PairGame | _TripleGame, end: float, budget: Budget
+) -> list[float]:
     """The log-odds of the first point of the principal branch at ``lam = end``.
 
     Predictor-corrector with the step control of Allgower and Georg (as Gambit's tracer):
@@ -252,7 +317,10 @@ def _branch_point(game: _Game | _BinaryGame, end: float, budget: Budget) -> list
 
 
 def _corrected(
-    game: _Game | _BinaryGame, guess: list[float], normal: list[float], tol: float
+    game: _Game | _BinaryGame | _PairGame | _TripleGame,
+    guess: list[float],
+    normal: list[float],
+    tol: float,
 ) -> tuple[tuple[list[float], list[list[float]], list[float]] | None, float]:
     """Newton from ``guess`` onto the branch, within the plane through it normal to ``normal``.
 

@@ -148,6 +148,27 @@ def _peak(low: float, high: float) -> float:
     return max(low * (1.0 - low), high * (1.0 - high))
 
 
+Form = tuple[int, int, int, float, float, float, float]
+"""Player i's ``D_i = c + cj p_j + ck p_k + cjk p_j p_k`` in a 2x2x2 game, as
+``(i, j, k, c, cj, ck, cjk)`` (the others ``j < k``)."""
+
+
+def triple_forms(payoffs: np.ndarray) -> list[Form]:
+    """The three players' :data:`Form` of a 2x2x2 game (shape ``(3, 2, 2, 2)``), from the
+    gains ``g[bj][bk]`` of action 1 over action 0 against the others' pure actions."""
+    u0, u1, u2 = payoffs.tolist()
+    gains = (
+        [[u0[1][b][c] - u0[0][b][c] for c in (0, 1)] for b in (0, 1)],
+        [[u1[b][1][c] - u1[b][0][c] for c in (0, 1)] for b in (0, 1)],
+        [[u2[b][c][1] - u2[b][c][0] for c in (0, 1)] for b in (0, 1)],
+    )
+    players = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
+    return [
+        (i, j, k, g00, g10 - g00, g01 - g00, g11 - g10 - g01 + g00)
+        for (i, j, k), ((g00, g01), (g10, g11)) in zip(players, gains, strict=True)
+    ]
+
+
 def unique_triple(payoffs: np.ndarray, lam: float) -> list[list[float]] | None:
     """The strategies of a 2x2x2 game's logit QRE at ``lam`` if it is provably the only one,
     else None.
@@ -160,19 +181,7 @@ def unique_triple(payoffs: np.ndarray, lam: float) -> list[list[float]] | None:
     the game's only QRE at ``lam`` and so the principal branch's point. Newton from the box's
     centre then solves it to 1e-12.
     """
-    # per player i, others j < k: D_i = c + cj p_j + ck p_k + cjk p_j p_k, from the gains
-    # g[bj][bk] of action 1 over action 0 against the others' pure actions
-    u0, u1, u2 = payoffs.tolist()
-    gains = (
-        [[u0[1][b][c] - u0[0][b][c] for c in (0, 1)] for b in (0, 1)],
-        [[u1[b][1][c] - u1[b][0][c] for c in (0, 1)] for b in (0, 1)],
-        [[u2[b][c][1] - u2[b][c][0] for c in (0, 1)] for b in (0, 1)],
-    )
-    players = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
-    forms = [
-        (i, j, k, g00, g10 - g00, g01 - g00, g11 - g10 - g01 + g00)
-        for (i, j, k), ((g00, g01), (g10, g11)) in zip(players, gains, strict=True)
-    ]
+    forms = triple_forms(payoffs)
     lo, hi = [0.0, 0.0, 0.0], [1.0, 1.0, 1.0]
     width = 3.0
     for _ in range(_TRIPLE_SWEEPS):
@@ -220,7 +229,7 @@ def _contracts(bound: list[tuple[int, int, int, float, float]]) -> bool:
 
 
 def _triple_newton(
-    forms: list[tuple[int, int, int, float, float, float, float]],
+    forms: list[Form],
     lam: float,
     lo: list[float],
     hi: list[float],

@@ -10,7 +10,14 @@ import pytest
 from pygambit import qre as gambit_qre
 
 from qgdm_service.engine.budget import UNLIMITED
-from qgdm_service.engine.qre import QRE_LAMBDA, _BinaryGame, _branch_point, logit_qre
+from qgdm_service.engine.qre import (
+    QRE_LAMBDA,
+    _BinaryGame,
+    _branch_point,
+    _PairGame,
+    _TripleGame,
+    logit_qre,
+)
 from qgdm_service.engine.qre_unique import solve, unique_pair, unique_triple
 
 DIRECT = {(2, 2, 2): unique_pair, (3, 2, 2, 2): unique_triple}
@@ -93,3 +100,14 @@ def test_solve_3x3_matches_numpy():
                                    rtol=1e-9, atol=1e-9)  # fmt: skip
     with pytest.raises(np.linalg.LinAlgError):
         solve([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 0.0, 1.0]], [1.0, 2.0, 3.0])
+
+
+@pytest.mark.parametrize("players", [2, 3])
+def test_the_written_out_systems_are_the_generic_one(players):
+    rng = np.random.default_rng(9 + players)
+    written = {2: _PairGame, 3: _TripleGame}[players]
+    for _ in range(100):
+        u = rng.random((players, *[2] * players))
+        y, lam = rng.normal(size=players).tolist(), 20.0 * rng.random()
+        for got, want in zip(written(u).system(y, lam), _BinaryGame(u).system(y, lam), strict=True):
+            np.testing.assert_allclose(got, want, atol=1e-13)
