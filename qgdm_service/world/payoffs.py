@@ -14,6 +14,7 @@ The formulas are written out in docs/payoffs.md.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -96,10 +97,76 @@ def payoff_array(game: ScenarioGame, params: Params) -> np.ndarray:
 def payoff_arrays(items: Sequence[tuple[ScenarioGame, Params]]) -> list[np.ndarray]:
     """:func:`payoff_array` of each ``(game, params)``, computed together: the games sampled
     alike share each numpy pass (a batch's egos), every payoff as if computed alone."""
-    out = []
-    for r, (game, params) in zip(predict_many(items), items, strict=True):
+    predicted = predict_many(items)
+    if len(items) == 1:
+        ((game, params),), (r,) = items, predicted
         w_s = params.weights.safety
         kept = np.array([w_s + (1.0 - w_s) * term[-1] for term in _terms(game, params, r)])
-        u = r.safety * kept.take(r.rows)
-        out.append(u.T.reshape((len(game.actions), *map(len, game.actions))))
+        return [_payoffs(game, r, kept)]
+    kept = _kept_many(items, predicted)
+    out, start = [], 0
+    for r, (game, _params) in zip(predicted, items, strict=True):
+        out.append(_payoffs(game, r, kept[start : start + len(r.owners)]))
+        start += len(r.owners)
     return out
+
+
+def _payoffs(game: ScenarioGame, r: Predicted, kept: np.ndarray) -> np.ndarray:
+    """``u = S * kept``, per player and profile, shaped ``(n, k_0, ..., k_{n-1})``."""
+    u = r.safety * kept.take(r.rows)
+    return u.T.reshape((len(game.actions), *map(len, game.actions)))
+
+
+def _kept_many(
+    items: Sequence[tuple[ScenarioGame, Params]], predicted: list[Predicted]
+) -> np.ndarray:
+    """``w_S + (1 - w_S) V`` of every player row of every game, end to end: :func:`_terms`'s
+    arithmetic on arrays, operation for operation (so bit for bit its floats), for many games
+    at once."""
+    own_accel: list[float] = []
+    shift: list[int] = []
+    speed: list[float] = []
+    moved: list[float] = []
+    per_row: list[tuple[float, float, float]] = []  # w_O, fixed objective (NaN: share), divisor
+    per_game: list[tuple[float, ...]] = []
+    counts: list[int] = []
+    for (game, params), r in zip(items, predicted, strict=True):
+        actions = [a for player in game.actions for a in player]
+        own_accel += [a.accel for a in actions]
+        shift += [a.lane_shift for a in actions]
+        speed += r.mean_speed
+        moved += r.progress
+        w = params.weights
+        ego_w_o = w.objective * (1.0 + params.urgency_gain * game.urgency)
+        lanes, apriori, entry = game.frame.lane, game.apriori_lanes, game.entry_distance
+        for i, action in zip(r.owners, actions, strict=True):
+            weight_o = ego_w_o if i == 0 else w.objective
+            if i == 0 and entry is not None:  # roundabout ego: share of the way to its entry
+                per_row.append((weight_o, math.nan, max(entry, 1e-3)))
+            elif apriori[i] is None:
+                per_row.append((weight_o, 1.0, 1.0))
+            else:
+                per_row.append((weight_o, float(lanes[i] + action.lane_shift == apriori[i]), 1.0))
+        per_game.append(
+            (params.comfort_accel, game.desired_speed, params.energy_power, w.comfort,
+             w.efficiency, w.energy, w.comfort + w.efficiency + w.energy, w.safety)
+        )  # fmt: skip
+        counts.append(len(actions))
+    constants = np.repeat(np.array(per_game).T, counts, axis=1)
+    comfort_accel, desired, energy_power, w_c, w_e, w_n, w_sum, w_s = constants
+    weight_o, fixed, divisor = np.array(per_row).T
+    accel, speeds = np.array(own_accel), np.array(speed)
+    long_share = 1.0 - LATERAL_COMFORT_SHARE
+    comfort = (
+        1.0
+        - long_share * np.minimum(np.abs(accel) / comfort_accel, 1.0)
+        - LATERAL_COMFORT_SHARE * np.minimum(np.abs(np.array(shift)), 1)
+    )
+    efficiency = 1.0 - np.minimum(np.abs(speeds - desired) / desired, 1.0)
+    energy = 1.0 - np.minimum(np.maximum(accel, 0.0) * speeds / energy_power, 1.0)
+    share = np.minimum(np.array(moved) / divisor, 1.0)
+    objective = np.where(np.isnan(fixed), share, fixed)
+    value = (w_c * comfort + w_e * efficiency + w_n * energy + weight_o * objective) / (
+        w_sum + weight_o
+    )
+    return w_s + (1.0 - w_s) * value

@@ -30,8 +30,10 @@ VARIANTS = [
     {"safe_gap": 5.0, "ttc_ref": 2.0},
     {"lane_change_profile": [[0.0, 0.0], [1.0, 0.3], [2.5, 1.0]]},
     {"desired_speed": 30.0, "weights": {"safety": 0.5}},
+    {"apriori_lane": 1, "waited": 3.0},
 ]
-"""Parameters that change the passes a game joins, or the constants it carries through one."""
+"""Parameters that change the passes a game joins, or the constants it carries through one
+(the objective: a priori lanes, urgency)."""
 
 
 def games() -> list[tuple[object, object]]:
