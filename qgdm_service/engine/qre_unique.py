@@ -102,6 +102,8 @@ def unique_pair(payoffs: np.ndarray, lam: float) -> list[list[float]] | None:
     (v00, v01), (v10, v11) = payoffs[1].tolist()
     a0, a1 = u10 - u00, v01 - v00
     b0, b1 = u11 - u01 - a0, v11 - v10 - a1
+    if not math.isfinite(a0 + a1 + b0 + b1):
+        return None
     lo0, hi0, lo1, hi1 = 0.0, 1.0, 0.0, 1.0
     if b0 * b1 > 0.0:
         width, coupling = 2.0, lam * lam * b0 * b1
@@ -182,6 +184,8 @@ def unique_triple(payoffs: np.ndarray, lam: float) -> list[list[float]] | None:
     centre then solves it to 1e-12.
     """
     forms = triple_forms(payoffs)
+    if not all(math.isfinite(sum(form[3:])) for form in forms):
+        return None
     lo, hi = [0.0, 0.0, 0.0], [1.0, 1.0, 1.0]
     width = 3.0
     for _ in range(_TRIPLE_SWEEPS):

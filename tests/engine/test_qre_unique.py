@@ -9,6 +9,7 @@ import pygambit as gbt
 import pytest
 from pygambit import qre as gambit_qre
 
+from qgdm_service.engine import GameError
 from qgdm_service.engine.budget import UNLIMITED
 from qgdm_service.engine.qre import (
     QRE_LAMBDA,
@@ -111,3 +112,12 @@ def test_the_written_out_systems_are_the_generic_one(players):
         y, lam = rng.normal(size=players).tolist(), 20.0 * rng.random()
         for got, want in zip(written(u).system(y, lam), _BinaryGame(u).system(y, lam), strict=True):
             np.testing.assert_allclose(got, want, atol=1e-13)
+
+
+def test_a_game_that_is_not_finite_is_left_to_the_tracer():
+    for shape, direct in ((2, unique_pair), (3, unique_triple)):
+        u = np.full((shape, *[2] * shape), 0.5)
+        u[(0,) * (shape + 1)] = math.nan
+        assert direct(u, QRE_LAMBDA) is None
+        with pytest.raises(GameError, match="principal branch"):
+            logit_qre(u, QRE_LAMBDA)
