@@ -28,10 +28,12 @@ def sigmoid(v: float) -> float:
 
 def solve(a: list[list[float]], b: list[float]) -> list[float]:
     """``a x = b`` by Gaussian elimination with partial pivoting (a is small and square;
-    3x3, the augmented system of a 2x2 game, by Cramer's rule)."""
+    3x3 and 4x4, the augmented systems of 2x2 and 2x2x2 games, by Cramer's rule)."""
     size = len(b)
     if size == 3:
         return _solve3(a, b)
+    if size == 4:
+        return _solve4(a, b)
     rows = [[*a[r], b[r]] for r in range(size)]
     for col in range(size):
         pivot, best = col, abs(rows[col][col])
@@ -70,6 +72,50 @@ def _solve3(a: list[list[float]], b: list[float]) -> list[float]:
     x1 = a00 * (b1 * a22 - a12 * b2) - b0 * m1 + a02 * (a10 * b2 - b1 * a20)
     x2 = a00 * (a11 * b2 - b1 * a21) - a01 * (a10 * b2 - b1 * a20) + b0 * m2
     return [x0 / det, x1 / det, x2 / det]
+
+
+def _solve4(a: list[list[float]], b: list[float]) -> list[float]:
+    """``a x = b`` for a 4x4 ``a``: its inverse from the 2x2 minors of its top and bottom
+    row pairs (Laplace expansion), times ``b``."""
+    (a00, a01, a02, a03), (a10, a11, a12, a13), (a20, a21, a22, a23), (a30, a31, a32, a33) = a
+    s0 = a00 * a11 - a10 * a01
+    s1 = a00 * a12 - a10 * a02
+    s2 = a00 * a13 - a10 * a03
+    s3 = a01 * a12 - a11 * a02
+    s4 = a01 * a13 - a11 * a03
+    s5 = a02 * a13 - a12 * a03
+    c5 = a22 * a33 - a32 * a23
+    c4 = a21 * a33 - a31 * a23
+    c3 = a21 * a32 - a31 * a22
+    c2 = a20 * a33 - a30 * a23
+    c1 = a20 * a32 - a30 * a22
+    c0 = a20 * a31 - a30 * a21
+    det = s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0
+    if abs(det) < 1e-300:
+        raise np.linalg.LinAlgError("singular")
+    b0, b1, b2, b3 = b
+    i00 = a11 * c5 - a12 * c4 + a13 * c3
+    i01 = -a01 * c5 + a02 * c4 - a03 * c3
+    i02 = a31 * s5 - a32 * s4 + a33 * s3
+    i03 = -a21 * s5 + a22 * s4 - a23 * s3
+    i10 = -a10 * c5 + a12 * c2 - a13 * c1
+    i11 = a00 * c5 - a02 * c2 + a03 * c1
+    i12 = -a30 * s5 + a32 * s2 - a33 * s1
+    i13 = a20 * s5 - a22 * s2 + a23 * s1
+    i20 = a10 * c4 - a11 * c2 + a13 * c0
+    i21 = -a00 * c4 + a01 * c2 - a03 * c0
+    i22 = a30 * s4 - a31 * s2 + a33 * s0
+    i23 = -a20 * s4 + a21 * s2 - a23 * s0
+    i30 = -a10 * c3 + a11 * c1 - a12 * c0
+    i31 = a00 * c3 - a01 * c1 + a02 * c0
+    i32 = -a30 * s3 + a31 * s1 - a32 * s0
+    i33 = a20 * s3 - a21 * s1 + a22 * s0
+    return [
+        (i00 * b0 + i01 * b1 + i02 * b2 + i03 * b3) / det,
+        (i10 * b0 + i11 * b1 + i12 * b2 + i13 * b3) / det,
+        (i20 * b0 + i21 * b1 + i22 * b2 + i23 * b3) / det,
+        (i30 * b0 + i31 * b1 + i32 * b2 + i33 * b3) / det,
+    ]
 
 
 _SLACK = 1e-12

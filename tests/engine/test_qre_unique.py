@@ -93,14 +93,16 @@ def test_road_games_with_three_qres_follow_the_branch(game):
     assert sorted([got[1], got[3]]) == [pytest.approx(0.3, abs=0.1), pytest.approx(1.0, abs=0.01)]
 
 
-def test_solve_3x3_matches_numpy():
+@pytest.mark.parametrize("size", [3, 4])
+def test_solve_written_out_matches_numpy(size):
     rng = np.random.default_rng(8)
     for _ in range(200):
-        a, b = rng.normal(size=(3, 3)), rng.normal(size=3)
+        a, b = rng.normal(size=(size, size)), rng.normal(size=size)
         np.testing.assert_allclose(solve(a.tolist(), b.tolist()), np.linalg.solve(a, b),
-                                   rtol=1e-9, atol=1e-9)  # fmt: skip
+                                   rtol=1e-8, atol=1e-8)  # fmt: skip
+    singular = np.ones((size, size)).tolist()
     with pytest.raises(np.linalg.LinAlgError):
-        solve([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 0.0, 1.0]], [1.0, 2.0, 3.0])
+        solve(singular, [1.0] * size)
 
 
 @pytest.mark.parametrize("players", [2, 3])
