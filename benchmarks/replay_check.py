@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from qgdm_bench.highway.episode import RunSettings, make_player
+from qgdm_service.evaluation.rows import NOT_REPLAYED
 from qgdm_service.evaluation.store import to_row
 from qgdm_service.frontend.executor import Job, LocalExecutor, Task
 from qgdm_service.frontend.service import ServiceOptions
@@ -27,8 +28,6 @@ from qgdm_service.frontend.service import ServiceOptions
 CAMPAIGN = Path(__file__).resolve().parents[1] / "docs/campaign/highway-env/episodes.csv.gz"
 CAMPAIGN_SEED = 0
 """The campaign's ``--seed`` (episode i was played with seed i)."""
-WALL_COLUMNS = frozenset(("decision_ms", "decision_p50_ms", "decision_p99_ms", "wall_s"))
-"""Columns that measure this machine's clock, not the episode."""
 
 
 def _cell(value: object) -> str:
@@ -67,7 +66,7 @@ def replay(rows: list[dict[str, str]], workers: int = 1) -> dict[Task, dict[str,
         differences[task] = {
             name: (old.get(name), replayed.get(name))
             for name in old.keys() | replayed.keys()
-            if name not in WALL_COLUMNS and old.get(name) != replayed.get(name)
+            if name not in NOT_REPLAYED and old.get(name) != replayed.get(name)
         }
     return differences
 

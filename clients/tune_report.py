@@ -76,7 +76,9 @@ def summary(rows: Sequence[tuple[str, Sequence[Mapping]]]) -> list[str]:
 def evaluated(evaluation: Mapping[str, Sequence[Mapping]], missing: Sequence[str]) -> list[str]:
     """The evaluation part of the summary: every method against the tuned circuit, against
     qgdm-a where it is evaluated, the methods left out, the shared episodes."""
-    shared = {label: sum("shared" in r for r in group) for label, group in evaluation.items()}
+    shared = {
+        label: sum(bool(r.get("shared")) for r in group) for label, group in evaluation.items()
+    }
     return [
         "Evaluation seeds (McNemar: against the tuned circuit):",
         "",

@@ -17,12 +17,10 @@ import numpy as np
 from qgdm_bench.highway.episode import RunSettings, run_episode
 from qgdm_bench.highway.scenarios import POLICY_FREQUENCY, make_scenario
 from qgdm_service.evaluation.metrics import EpisodeRecord
-from qgdm_service.evaluation.rows import to_row
+from qgdm_service.evaluation.rows import NOT_REPLAYED, to_row
 from qgdm_service.evaluation.store import ResultsStore
 from qgdm_service.world.decide import decide
 
-WALL_COLUMNS = frozenset(("decision_ms", "decision_p50_ms", "decision_p99_ms", "wall_s"))
-"""Columns that measure the machine's clock, not the episode."""
 VIDEO_SUFFIXES = (".gif", ".mp4")
 MP4_HINT = "pip install 'imageio[ffmpeg]'"
 
@@ -86,7 +84,7 @@ def replay(run: Path, scenario: str, method: str, episode: int) -> Replayed:
     differences = {
         name: (old.get(name, ""), cell)
         for name, cell in new.items()
-        if name not in WALL_COLUMNS and old.get(name, "") != cell
+        if name not in NOT_REPLAYED and old.get(name, "") != cell
     }
     fps = settings.policy_frequency or POLICY_FREQUENCY
     return Replayed(record, stored, differences, frames, fps)

@@ -68,6 +68,13 @@ def column_kinds(record_type: type[EpisodeRecord] = EpisodeRecord) -> dict[str, 
     return kinds
 
 
+CLOCK_COLUMNS = frozenset(("decision_ms", "decision_p50_ms", "decision_p99_ms", "wall_s"))
+"""Columns that measure the machine's clock, not the episode."""
+NOT_REPLAYED = CLOCK_COLUMNS | {"shared"}
+"""Columns a replay does not compare: the clock's, and which row a copy came from (a replay
+plays the episode, so its row is never a copy)."""
+
+
 def required_columns() -> list[str]:
     """The columns every results file has: the shared fields without a default, the flags
     and the keep-lane count (other columns came later, or belong to one front end)."""

@@ -90,9 +90,15 @@ class RayExecutor:
             raise ExecutorError(f"--executor ray needs Ray: {RAY_HINT}") from None
         quiet = {"include_dashboard": False, "log_to_driver": False}
         if self.address is None:
-            context = ray.init(
-                address="local", num_cpus=os.cpu_count(), logging_level=logging.WARNING, **quiet
-            )
+            try:
+                context = ray.init(
+                    address="local", num_cpus=os.cpu_count(), logging_level=logging.WARNING, **quiet
+                )
+            except Exception as exc:  # Ray raises bare Exception when its node fails to start
+                raise ExecutorError(
+                    f"cannot start a local Ray instance: {exc} (on a busy machine, try again, or"
+                    " start one with `ray start --head` and pass --ray-address auto)"
+                ) from None
         else:
             _probe(self.address)
             try:

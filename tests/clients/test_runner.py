@@ -14,6 +14,7 @@ from qgdm_bench.cli import main
 from qgdm_bench.highway.episode import STUCK_TIME, RunSettings, make_player, run_episode
 from qgdm_bench.highway.scenarios import make_scenario
 from qgdm_bench.highway.vehicles import RandomIV
+from qgdm_service.evaluation.rows import CLOCK_COLUMNS
 from qgdm_service.evaluation.store import ResultsStore
 from qgdm_service.frontend.driver import run_tasks
 from qgdm_service.frontend.executor import Job, LocalExecutor, TaskError
@@ -21,7 +22,6 @@ from qgdm_service.frontend.service import ServiceOptions
 from qgdm_service.world.schema import DecisionMsg
 
 ROOT = Path(__file__).resolve().parents[2]
-WALL_COLUMNS = ("decision_ms", "decision_p50_ms", "decision_p99_ms", "wall_s")
 
 
 def _fixed(maneuver, target_speed, target_lane, target_accel=None):
@@ -94,7 +94,7 @@ def _run(out, episodes, workers=1, seed=3):
     ])  # fmt: skip
 
 
-def _csv_rows(run, drop=WALL_COLUMNS):
+def _csv_rows(run, drop=CLOCK_COLUMNS):
     """The stored rows (without the wall-clock columns), keyed by episode."""
     with ResultsStore(run).path.open(newline="") as handle:
         rows = list(csv.DictReader(handle))

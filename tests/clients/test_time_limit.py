@@ -10,12 +10,12 @@ import pytest
 from qgdm_bench.cli import build_parser, campaign_plan, main
 from qgdm_bench.highway.episode import RunSettings, make_player
 from qgdm_bench.highway.scenarios import make_scenario
+from qgdm_service.evaluation.rows import CLOCK_COLUMNS
 from qgdm_service.evaluation.store import ResultsStore, to_row
 from qgdm_service.frontend.campaign import load_campaign
 from qgdm_service.frontend.executor import Task
 from qgdm_service.frontend.service import ServiceOptions, open_client
 
-WALL_COLUMNS = ("decision_ms", "decision_p50_ms", "decision_p99_ms", "wall_s")
 SCENARIO, METHOD = "roundabout-3p", "cg-ms"
 EPISODES = 9
 """Seeds 0-8 of roundabout-3p x cg-ms end in success, stuck, collision and two timeouts (0, 6)
@@ -27,7 +27,7 @@ def _rows(time_limit: float | None) -> list[dict[str, str]]:
     with open_client(ServiceOptions(in_process=True)) as client:
         play = make_player(settings, client)
         rows = [to_row(play(task)[0]) for task in settings.tasks()]
-    return [{k: v for k, v in row.items() if k not in WALL_COLUMNS} for row in rows]
+    return [{k: v for k, v in row.items() if k not in CLOCK_COLUMNS} for row in rows]
 
 
 def test_a_longer_limit_plays_every_episode_that_ended_before_the_shorter_one_identically():
