@@ -17,6 +17,17 @@ import numpy as np
 
 TOL = 1e-12
 """The Newton move at which a QRE is solved."""
+_SLACK = 1e-12
+"""Each bound of the box is widened by this much: a rounding error never drops a QRE."""
+_SWEEPS = 60
+"""Most box-shrinking sweeps of a 2x2 game's uniqueness test (scalar: cheap)."""
+_STALL = 0.98
+"""A sweep that leaves more than this share of the box's width: the box will not shrink."""
+_TRIPLE_SWEEPS = 12
+_TRIPLE_STALL = 0.9
+"""The same for a 2x2x2 game, whose sweeps cost more: it gives up sooner."""
+_ROOT_STEPS = 200
+"""Most Newton (or bisection) steps of the direct solve before it gives up."""
 
 
 def sigmoid(v: float) -> float:
@@ -116,20 +127,6 @@ def _solve4(a: list[list[float]], b: list[float]) -> list[float]:
         (i20 * b0 + i21 * b1 + i22 * b2 + i23 * b3) / det,
         (i30 * b0 + i31 * b1 + i32 * b2 + i33 * b3) / det,
     ]
-
-
-_SLACK = 1e-12
-"""Each bound of the box is widened by this much: a rounding error never drops a QRE."""
-
-
-_SWEEPS = 60
-"""Most box-shrinking sweeps of a 2x2 game's uniqueness test (scalar: cheap)."""
-_STALL = 0.98
-"""A sweep that leaves more than this share of the box's width: the box will not shrink."""
-_TRIPLE_SWEEPS = 12
-_TRIPLE_STALL = 0.9
-"""The same for a 2x2x2 game, whose sweeps cost more: it gives up sooner."""
-_ROOT_STEPS = 200
 
 
 def unique_pair(payoffs: np.ndarray, lam: float) -> list[list[float]] | None:
