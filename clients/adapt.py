@@ -1,17 +1,21 @@
-"""`qgdm-bench adapt CAMPAIGN.toml`: learn qgdm-a's table (a circuit per game context), resumable.
+"""`qgdm-bench adapt CAMPAIGN.toml`: learn qgdm-a's table (circuits per game shape and context).
 
 qgdm-a is qgdm-g with its EWL circuit chosen per game from the game's context (scenario, shape,
 buckets of the ego's payoffs; :mod:`qgdm_service.world.adaptive`). This command learns which
-candidate circuit each context plays, on the campaign's training episodes only: per family,
-the baselines are played first (the CR bound is the lowest baseline CR plus the file's margin),
-then coordinate ascent over the contexts, most visited first — each candidate circuit is tried
-in one context, the others fixed, and kept if it raises the study's score (SR subject to the
-CR bound, :func:`qgdm_bench.tune.score`). Only the episodes whose step-3 decisions in that
-context the candidate would change are replayed; every other episode is unchanged, since the
-simulation and the decisions are deterministic. A context an earlier family chose stays fixed.
+candidate circuit (:func:`candidate_circuits`) each game plays, on the campaign's training
+episodes only. Per family: the baselines are played first (the CR bound is their lowest CR plus
+the file's margin); then every game shape of the family picks its default circuit, and every
+context seen often enough an exception to it, most visited first. A choice is kept only if it
+raises the study's score (SR subject to the CR bound, :func:`qgdm_bench.tune.score`) by at least
+``min_gain`` on all training episodes and lowers it on neither half (even and odd seeds, each
+against its own bound): a context keeps its circuit unless another wins by a margin everywhere.
+Only the episodes whose step-3 decisions the candidate would change are replayed; every other
+episode is unchanged, since the simulation and the decisions are deterministic. Keys an earlier
+family chose stay fixed.
 
-Every played episode is kept (one JSON line, keyed by the table it was played with and its
-seed), so a rerun resumes where it stopped; the table file is rewritten after every family.
+Episodes run as tasks on the project's executors (this machine or Ray), one task per (table,
+seed); every played episode is kept (one JSON line, keyed by the table it was played with and
+its seed), so a rerun resumes where it stopped and the result does not depend on the workers.
 """
 
 from __future__ import annotations
@@ -19,19 +23,21 @@ from __future__ import annotations
 import json
 import math
 import tomllib
-from collections.abc import Callable, Mapping
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import msgspec
 
-from qgdm_bench.tune import Rows, play, rates, score
+from qgdm_bench.tune import Rows, rates, score
 from qgdm_bench.tune_space import StudyError
+from qgdm_service.frontend.executor import Executor, Job, Task, TaskResult
 
 TRAINING_STOP = 200_000
 """Training seeds must lie below the study's evaluation range (200000 and up)."""
+PRESET = "preset"
+"""The candidate that plays the paper's circuit (no table entry)."""
 
 
 def candidate_circuits(players: int) -> dict[str, dict | None]:
@@ -39,8 +45,8 @@ def candidate_circuits(players: int) -> dict[str, dict | None]:
 
     ``preset``: the paper's (None). The others are the paper's EWL family at gamma = 0 from the
     basis state |0...0>: the ego plays U(theta), so it yields with probability
-    sin^2(theta / 2) in the joint, and every IV plays H (uniform) — or, for ``assume-go``,
-    I (every IV goes) with the ego at one half.
+    sin^2(theta / 2) in the joint, and every IV plays H (uniform) — ``yield-0.5`` is the uniform
+    joint distribution — or, for ``assume-go``, I (every IV goes) with the ego at one half.
     """
 
     def circuit(theta: float, iv_gate: str) -> dict:
@@ -51,12 +57,16 @@ def candidate_circuits(players: int) -> dict[str, dict | None]:
             "encoding": "binary",
         }
 
-    candidates: dict[str, dict | None] = {"preset": None}
+    candidates: dict[str, dict | None] = {PRESET: None}
     for share, theta in (("0", 0.0), ("0.25", math.pi / 3), ("0.5", math.pi / 2),
                          ("0.75", 2 * math.pi / 3), ("1", math.pi)):  # fmt: skip
         candidates[f"yield-{share}"] = circuit(theta, "H")
     candidates["assume-go"] = circuit(math.pi / 2, "I")
     return candidates
+
+
+CANDIDATES = tuple(candidate_circuits(2))
+"""Candidate names, in the order of each step-3 decision's logged actions."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +78,9 @@ class Campaign:
     baselines: tuple[str, ...]
     margin: float
     min_visits: int
+    min_gain: float
+    candidates: tuple[str, ...]
+    """The candidates searched (the file's ``candidates``; default: every one)."""
     edges: dict[str, list[float]]
     training: range
     families: tuple[str, ...]
@@ -87,6 +100,8 @@ def read_campaign(path: Path) -> Campaign:
             baselines=tuple(raw["baselines"]),
             margin=float(raw.get("margin", 0.0)),
             min_visits=int(raw.get("min_visits", 1)),
+            min_gain=float(raw.get("min_gain", 0.0)),
+            candidates=tuple(raw.get("candidates", CANDIDATES)),
             edges={k: [float(x) for x in v] for k, v in raw["edges"].items()},
             training=seeds,
             families=tuple(raw["families"]),
@@ -105,94 +120,180 @@ def read_campaign(path: Path) -> Campaign:
 
     bad = sorted({*campaign.families} - set(SCENARIOS) | {*campaign.baselines} - set(METHODS))
     bad += sorted(set(campaign.edges) - set(FEATURES))
+    bad += sorted(set(campaign.candidates) - set(CANDIDATES))
     if bad:
         raise StudyError(f"{path}: unknown families, methods or features: {', '.join(bad)}")
     return campaign
 
 
-# ------------------------------------------------------------------- playing with a table
+# ------------------------------------------------------------------- playing on an executor
+
+
+@dataclass(frozen=True)
+class AdaptSettings:
+    """What a training episode depends on besides its task (scenario, table label, seed)."""
+
+    edges: tuple[tuple[str, tuple[float, ...]], ...]
+    """The context buckets, feature by feature (the campaign's ``[edges]``)."""
+
+
+def table_label(table: Mapping[str, str], family: str) -> str:
+    """The task label of a table (key -> candidate name) in ``family``: the sorted JSON of its
+    keys of the family's world scenario (the others never play there; never a method name)."""
+    prefix = family.split("-")[0] + ":"
+    return json.dumps({k: n for k, n in sorted(table.items()) if k.startswith(prefix)})
 
 
 def table_decider(
-    table: Mapping[str, str], edges: Mapping[str, list[float]], log: list
+    decide: Callable, table: Mapping[str, str], edges: Mapping, log: list
 ) -> Callable:
-    """In-process qgdm-a decisions with ``table`` (context -> candidate name); every step-3
-    decision appends ``[context, action of each candidate]`` to ``log``."""
+    """qgdm-a decisions with ``table`` (key -> candidate name), asked of ``decide`` (a decision
+    client's) as qgdm-g with the chosen circuit; every step-3 decision appends
+    ``[context, action of each candidate]`` to ``log``."""
     import numpy as np
 
     from qgdm_service.engine import Game, solve
-    from qgdm_service.world.adaptive import BASE_METHOD, FORMAT, VERSION, parse_table
-    from qgdm_service.world.decide import decide
+    from qgdm_service.world.adaptive import BASE_METHOD, FORMAT, VERSION, parse_table, shape_key
 
     contexts = parse_table({"format": FORMAT, "version": VERSION, "edges": edges, "table": {}})
 
     def decide_with(state: Any) -> Any:
         state = msgspec.structs.replace(state, method=BASE_METHOD)
         first = decide(state)
-        if first.step != "expected_utility":
+        if first.step != "expected_utility" or first.fallback:
             return first
         u = np.array(first.game.payoffs)
         context = contexts.context(state.scenario, u)
         candidates = candidate_circuits(u.shape[0])
         game = Game.create(u, tuple(tuple(a) for a in first.game.actions))
         log.append([context, [solve(game, BASE_METHOD, c).action for c in candidates.values()]])
-        quantum = candidates[table.get(context, "preset")]
-        if quantum is None:
+        name = table.get(context, table.get(shape_key(state.scenario, u), PRESET))
+        if candidates[name] is None:
             return first
-        return decide(msgspec.structs.replace(state, params={**state.params, "quantum": quantum}))
+        return decide(
+            msgspec.structs.replace(state, params={**state.params, "quantum": candidates[name]})
+        )
 
     return decide_with
 
 
-def play_chunk(scenario: str, table: dict, edges: dict, seeds: list[int]) -> list[dict]:
-    """One worker's episodes: outcome and step-3 log of each seed, played with ``table``."""
+def make_player(settings: AdaptSettings, client: Any) -> Callable[[Task], TaskResult]:
+    """One worker's player: a task is (family, label, seed); ``label`` is a baseline method or
+    a :func:`table_label`. Its result: the episode's row and ``{"outcome", "log"}``."""
     from qgdm_bench.highway.episode import run_episode
     from qgdm_bench.highway.scenarios import make_scenario
+    from qgdm_service.world.adaptive import BASE_METHOD
 
-    env = make_scenario(scenario)
-    log: list = []
-    rows = []
-    for seed in seeds:
-        log.clear()
-        record = run_episode(env, table_decider(table, edges, log), scenario, "qgdm-a", seed, seed)
-        rows.append({"seed": seed, "outcome": record.outcome, "log": [list(x) for x in log]})
-    env.close()
-    return rows
+    envs: dict[str, Any] = {}
+    edges = {name: list(values) for name, values in settings.edges}
+
+    def play(task: Task) -> TaskResult:
+        if task.scenario not in envs:
+            envs[task.scenario] = make_scenario(task.scenario)
+        log: list = []
+        if task.method.startswith("{"):
+            decide = table_decider(client.decide, json.loads(task.method), edges, log)
+            method = BASE_METHOD
+        else:
+            decide, method = client.decide, task.method
+        record = run_episode(envs[task.scenario], decide, task.scenario, method, task.episode,
+                             task.episode)  # fmt: skip
+        return TaskResult([record], {"outcome": record.outcome, "log": log})
+
+    return play
 
 
 class Played:
-    """Episodes played with a table, kept one JSON line each by (table, seed): resumable."""
+    """A family's episodes, kept one JSON line each by (label, seed): resumable."""
 
-    def __init__(self, path: Path, scenario: str, edges: dict, pool: ProcessPoolExecutor) -> None:
+    def __init__(self, path: Path, scenario: str, executor: Executor, job: Job) -> None:
         self.rows = Rows(path)
-        self.scenario, self.edges, self.pool = scenario, edges, pool
+        self.scenario, self.executor, self.job = scenario, executor, job
 
-    def get(self, table: Mapping[str, str], seeds: list[int], workers: int) -> dict[int, dict]:
-        """Each seed's row with ``table``, playing the ones not kept yet."""
-        label = json.dumps(dict(sorted(table.items())))
-        todo = self.rows.missing(label, seeds)  # type: ignore[arg-type]
-        if todo:
-            size = max(1, math.ceil(len(todo) / (2 * workers)))
-            chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
-            jobs = [self.pool.submit(play_chunk, self.scenario, dict(table), self.edges, chunk)
-                    for chunk in chunks]  # fmt: skip
-            for job in jobs:
-                self.rows.add(label, job.result())
-        return {s: self.rows.rows[(label, s)] for s in seeds}
-
-
-def baseline_rows(rows: Rows, scenario: str, method: str, seeds: range, pool: Any) -> list[dict]:
-    """``method``'s rows on ``seeds`` (kept under its name; played where missing)."""
-    todo = rows.missing(method, seeds)
-    size = max(1, math.ceil(len(todo) / 8))
-    jobs = [pool.submit(play, scenario, method, todo[i : i + size], None)
-            for i in range(0, len(todo), size)]  # fmt: skip
-    for job in jobs:
-        rows.add(method, [{"seed": r["seed"], "outcome": r["outcome"]} for r in job.result()])
-    return rows.of(method, seeds)
+    def get(self, wanted: Iterable[tuple[str, list[int]]]) -> dict[str, dict[int, dict]]:
+        """Each label's rows on its seeds, playing (in one executor run) those not kept yet."""
+        wanted = list(wanted)
+        tasks = [
+            Task(self.scenario, label, seed)
+            for label, seeds in wanted
+            for seed in self.rows.missing(label, seeds)  # type: ignore[arg-type]
+        ]
+        if tasks:
+            for task, result in self.executor.run(self.job, tasks):
+                self.rows.add(task.method, [{"seed": task.episode, **(result.summary or {})}])
+        return {label: {s: self.rows.rows[(label, s)] for s in seeds} for label, seeds in wanted}
 
 
 # ------------------------------------------------------------------- coordinate ascent
+
+
+@dataclass
+class Ascent:
+    """One family's search state: its table, rows and the acceptance rule."""
+
+    table: dict[str, str]
+    rows: dict[int, dict]
+    folds: tuple[list[int], ...]
+    bounds: tuple[float, ...]
+    """CR bound of all seeds, then of each fold."""
+    min_gain: float
+    candidates: tuple[str, ...]
+    """The candidate names tried at each key."""
+
+    def scores(self, rows: Mapping[int, dict]) -> tuple[float, ...]:
+        """The score on all seeds, then on each fold."""
+        sets = [list(rows.values())] + [[rows[s] for s in fold] for fold in self.folds]
+        return tuple(score(*rates(r), b) for r, b in zip(sets, self.bounds, strict=True))
+
+    def wins(self, new: tuple[float, ...], old: tuple[float, ...]) -> bool:
+        """Better by ``min_gain`` on all seeds (and by something) and no worse on any fold."""
+        gain = new[0] - old[0]
+        return (gain > 1e-12 and gain >= self.min_gain - 1e-12
+                and all(n >= o - 1e-12 for n, o in zip(new[1:], old[1:], strict=True)))  # fmt: skip
+
+
+def effective(table: Mapping[str, str], context: str) -> str:
+    """The candidate ``context`` plays: its exception, else its shape's default, else preset."""
+    return table.get(context, table.get(context.rsplit(":", 1)[0], PRESET))
+
+
+def governed(table: Mapping[str, str], key: str, context: str) -> bool:
+    """Whether the choice at ``key`` (a shape or a context) decides ``context``'s games."""
+    if key.count(":") == 2:
+        return context == key
+    return context.rsplit(":", 1)[0] == key and context not in table
+
+
+def choose(ascent: Ascent, key: str, played: Played, say: Callable[[str], None]) -> None:
+    """Try every candidate at ``key``, the rest of the table fixed; keep the best that wins."""
+    table = ascent.table
+    mine = table.get(key, PRESET) if key.count(":") == 1 else effective(table, key)
+    j = CANDIDATES.index(mine)
+    trials: dict[str, tuple[dict[str, str], list[int]]] = {}
+    for name in ascent.candidates:
+        k = CANDIDATES.index(name)
+        affected = [
+            s
+            for s, row in ascent.rows.items()
+            if any(governed(table, key, c) and acts[k] != acts[j] for c, acts in row["log"])
+        ]
+        if name != mine and affected:
+            trials[name] = ({**table, key: name}, affected)
+    replayed = played.get((table_label(t, played.scenario), seeds) for t, seeds in trials.values())
+    best = (ascent.scores(ascent.rows), mine, ascent.rows)
+    for name, (trial, seeds) in trials.items():
+        rows = {**ascent.rows, **replayed[table_label(trial, played.scenario)]}
+        got = ascent.scores(rows)
+        cr, sr = rates(list(rows.values()))
+        say(f"  {key} {mine} -> {name}: {len(seeds)} replayed, CR {100 * cr:.1f} SR"
+            f" {100 * sr:.1f}, folds {' '.join(f'{x:.3f}' for x in got[1:])}")  # fmt: skip
+        if ascent.wins(got, best[0]):
+            best = (got, name, rows)
+    if best[1] != mine:
+        table[key] = best[1]
+        ascent.rows = best[2]
+        cr, sr = rates(list(ascent.rows.values()))
+        say(f"  {key}: {best[1]} (CR {100 * cr:.1f} SR {100 * sr:.1f})")
 
 
 def learn_family(
@@ -200,118 +301,125 @@ def learn_family(
     scenario: str,
     table: dict[str, str],
     frozen: set[str],
-    pool: Any,
+    executor: Executor,
+    job: Job,
     save: Callable[[dict], None],
 ) -> None:
-    """Coordinate ascent of ``table`` over ``scenario``'s contexts (``frozen`` ones excepted),
-    in place; ``save`` gets the family's training report after every context, so a run stopped
-    at a deadline leaves the table of the contexts decided so far. Every context the family saw
-    is frozen afterwards (a later family's games of the same shape do not change it)."""
+    """Shape defaults, then context exceptions, of ``table`` for ``scenario`` (``frozen`` keys
+    excepted), in place; ``save`` gets the family's training report after every key, so a run
+    stopped at a deadline leaves the keys decided so far. Every key the family saw is frozen
+    afterwards (a later family's games of the same shape do not change it)."""
+
+    def say(line: str) -> None:
+        print(line, flush=True)
+
     folder = campaign.output / scenario
     folder.mkdir(parents=True, exist_ok=True)
     seeds = list(campaign.training)
-    base = Rows(folder / "baselines.jsonl")
-    seen = {m: rates(baseline_rows(base, scenario, m, campaign.training, pool))
-            for m in campaign.baselines}  # fmt: skip
-    bound = min(cr for cr, _ in seen.values()) + campaign.margin
-    played = Played(folder / "episodes.jsonl", scenario, campaign.edges, pool)
-    current = played.get(table, seeds, campaign.workers)
-    start = rates(list(current.values()))
-    print(f"{scenario}: bound CR {100 * bound:.2f} % (" + ", ".join(
+    folds = (seeds[0::2], seeds[1::2])
+    base = Played(folder / "baselines.jsonl", scenario, executor, job)
+    got = base.get((m, seeds) for m in campaign.baselines)
+    seen = {m: rates(list(rows.values())) for m, rows in got.items()}
+    bounds = tuple(
+        min(rates([got[m][s] for s in part])[0] for m in campaign.baselines) + campaign.margin
+        for part in (seeds, *folds)
+    )
+    played = Played(folder / "episodes.jsonl", scenario, executor, job)
+    start = table_label(table, scenario)
+    ascent = Ascent(table, played.get([(start, seeds)])[start], folds, bounds, campaign.min_gain,
+                    campaign.candidates)  # fmt: skip
+    first = rates(list(ascent.rows.values()))
+    say(f"{scenario}: bound CR {100 * bounds[0]:.2f} % (" + ", ".join(
         f"{m} {100 * cr:.1f} / {100 * sr:.1f}" for m, (cr, sr) in seen.items())
-        + f"); start CR {100 * start[0]:.1f} SR {100 * start[1]:.1f}", flush=True)  # fmt: skip
-    names = list(candidate_circuits(2))
+        + f"); start CR {100 * first[0]:.1f} SR {100 * first[1]:.1f}")  # fmt: skip
     visits: dict[str, int] = {}
-    for row in current.values():
+    for row in ascent.rows.values():
         for context, _ in row["log"]:
-            visits[context] = visits.get(context, 0) + 1
-    order = sorted((c for c in visits if c not in frozen and visits[c] >= campaign.min_visits),
-                   key=lambda c: (-visits[c], c))  # fmt: skip
+            for key in (context.rsplit(":", 1)[0], context):
+                visits[key] = visits.get(key, 0) + 1
+    order = sorted((k for k in visits if k not in frozen and visits[k] >= campaign.min_visits),
+                   key=lambda k: (k.count(":"), -visits[k], k))  # fmt: skip
 
     def report(done: int) -> dict:
+        cr, sr = rates(list(ascent.rows.values()))
         return {
             "seeds": [campaign.training.start, campaign.training.stop - 1],
-            "bound_cr": bound,
+            "bound_cr": bounds[0],
+            "fold_bounds_cr": list(bounds[1:]),
             "baselines": {m: {"cr": cr, "sr": sr} for m, (cr, sr) in seen.items()},
             "start": {"cr": first[0], "sr": first[1]},
-            "learned": {"cr": start[0], "sr": start[1]},
-            "contexts": {c: visits[c] for c in sorted(visits)},
+            "learned": {"cr": cr, "sr": sr},
+            "visits": {k: visits[k] for k in sorted(visits)},
             "searched": order[:done],
         }
 
-    first = start
-    for done, context in enumerate(order, 1):
-        mine = table.get(context, "preset")
-        best = (score(*start, bound), mine, current)
-        for name in names:
-            if name == mine:
-                continue
-            k, j = names.index(name), names.index(mine)
-            affected = [
-                s
-                for s, row in current.items()
-                if any(c == context and acts[k] != acts[j] for c, acts in row["log"])
-            ]
-            if not affected:
-                continue
-            trial = {**table, context: name}
-            replayed = played.get(trial, affected, campaign.workers)
-            rows = {**current, **replayed}
-            cr, sr = rates(list(rows.values()))
-            print(f"  {context} ({visits[context]} visits) {mine} -> {name}: {len(affected)}"
-                  f" replayed, CR {100 * cr:.1f} SR {100 * sr:.1f}", flush=True)  # fmt: skip
-            if score(cr, sr, bound) > best[0] + 1e-12:
-                best = (score(cr, sr, bound), name, rows)
-        if best[1] != mine:
-            table[context] = best[1]
-            current = best[2]
-            start = rates(list(current.values()))
-            print(f"  {context}: {best[1]} (CR {100 * start[0]:.1f} SR {100 * start[1]:.1f})",
-                  flush=True)  # fmt: skip
+    for done, key in enumerate(order, 1):
+        choose(ascent, key, played, say)
         save(report(done))
     save(report(len(order)))
     frozen.update(visits)
 
 
 def table_file(campaign: Campaign, table: Mapping[str, str], report: Mapping) -> dict:
-    """The data file of ``table``: its contexts' circuits and how it was trained."""
+    """The data file of ``table``: its keys' circuits and how it was trained."""
     from qgdm_service.world.adaptive import FORMAT, VERSION
 
     entries = {}
-    for context, name in sorted(table.items()):
-        players = len(context.split(":")[1].split("x"))
-        entries[context] = {"name": name, "quantum": candidate_circuits(players)[name]}
+    for key, name in sorted(table.items()):
+        if name == (table.get(key.rsplit(":", 1)[0], PRESET) if key.count(":") == 2 else PRESET):
+            continue  # what the key plays without an entry
+        players = len(key.split(":")[1].split("x"))
+        entries[key] = {"name": name, "quantum": candidate_circuits(players)[name]}
     return {
         "format": FORMAT,
         "version": VERSION,
         "edges": campaign.edges,
         "table": entries,
-        "training": {"margin": campaign.margin, "families": dict(report)},
-    }
+        "training": {"margin": campaign.margin, "min_gain": campaign.min_gain,
+                     "min_visits": campaign.min_visits, "families": dict(report)},
+    }  # fmt: skip
 
 
-def run(campaign: Campaign, families: tuple[str, ...] | None = None) -> dict:
-    """Learn the campaign's ``families`` (default: all) in turn, writing the table file after
-    each; returns the file. Entries of other scenarios already in the file are kept, so runs of
-    disjoint scenarios (merge, roundabout) may share one table."""
-    from multiprocessing import get_context
+def run(campaign: Campaign, executor: Executor, families: tuple[str, ...] | None = None) -> dict:
+    """Learn the campaign's ``families`` (default: all) in turn on ``executor``, writing the
+    table file after each key; returns the file. Entries of other scenarios already in the file
+    are kept, so runs of disjoint scenarios (merge, roundabout) may share one table."""
+    from qgdm_service.frontend.service import ServiceOptions
 
-    table: dict[str, str] = {}
-    frozen: set[str] = set()
+    settings = AdaptSettings(tuple((k, tuple(v)) for k, v in campaign.edges.items()))
+    job = Job(settings, ServiceOptions(in_process=True), make_player)
+    families = families or campaign.families
+    table, frozen = learned_elsewhere(campaign, families)
     report: dict[str, dict] = {}
     data: dict = {}
-    with ProcessPoolExecutor(campaign.workers, mp_context=get_context("spawn")) as pool:
-        for scenario in families or campaign.families:
+    for scenario in families:
 
-            def save(family_report: dict, scenario: str = scenario) -> None:
-                nonlocal data
-                report[scenario] = family_report
-                data = write_table(campaign, table, report)
+        def save(family_report: dict, scenario: str = scenario) -> None:
+            nonlocal data
+            report[scenario] = family_report
+            data = write_table(campaign, table, report)
 
-            learn_family(campaign, scenario, table, frozen, pool, save)
-            print(f"{scenario}: table written to {campaign.table} ({len(table)} contexts)",
-                  flush=True)  # fmt: skip
+        learn_family(campaign, scenario, table, frozen, executor, job, save)
+        print(f"{scenario}: table written to {campaign.table} ({len(data['table'])} entries)",
+              flush=True)  # fmt: skip
     return data
+
+
+def learned_elsewhere(campaign: Campaign, families: tuple[str, ...]) -> tuple[dict, set[str]]:
+    """The table file's choices of the families this run does not learn, and every key those
+    families saw (fixed for this run): a run of one family trains beside the others' keys."""
+    from qgdm_service.world.adaptive import TableError, load_table
+
+    try:
+        kept = load_table(campaign.table) if campaign.table.exists() else None
+    except TableError:
+        kept = None
+    if kept is None or {k: list(v) for k, v in kept.edges.items()} != campaign.edges:
+        return {}, set()
+    trained = json.loads(campaign.table.read_text())["training"]["families"]
+    frozen = {key for family, r in trained.items() if family not in families
+              for key in r.get("visits", ())}  # fmt: skip
+    return {k: kept.names[k] for k in frozen if k in kept.names}, frozen
 
 
 def write_table(campaign: Campaign, table: Mapping[str, str], report: Mapping) -> dict:
@@ -337,15 +445,25 @@ def write_table(campaign: Campaign, table: Mapping[str, str], report: Mapping) -
 
 def add_parser(sub: Any) -> None:
     """Register ``qgdm-bench adapt`` on the sub-command parsers of qgdm-bench."""
+    from qgdm_service.frontend.executor_options import add_executor_options
+
     adapt = sub.add_parser("adapt", help="learn qgdm-a's circuit per game context, resumable")
     adapt.add_argument("campaign", help="campaign file (campaigns/adaptive.toml)")
     adapt.add_argument("--family", default="all", help="comma-separated families of the file")
+    add_executor_options(adapt)
     adapt.set_defaults(func=main)
 
 
 def main(args: Any) -> int:
-    """``qgdm-bench adapt``: learn the table of the campaign file and write it."""
+    """``qgdm-bench adapt``: learn the table of the campaign file and write it (``--workers``
+    not given: the file's ``workers``)."""
     from qgdm_service.frontend.errors import fail
+    from qgdm_service.frontend.executor import TaskError
+    from qgdm_service.frontend.executor_options import (
+        ExecutorError,
+        ExecutorOptions,
+        open_executor,
+    )
 
     try:
         campaign = read_campaign(Path(args.campaign))
@@ -354,7 +472,12 @@ def main(args: Any) -> int:
         if unknown:
             raise StudyError(f"unknown family {', '.join(unknown)}; the file has"
                              f" {', '.join(campaign.families)}")  # fmt: skip
-        run(campaign, tuple(f for f in campaign.families if f in wanted))
-    except StudyError as exc:
+        workers = args.workers or (campaign.workers if args.executor == "local" else None)
+        options = ExecutorOptions(args.executor, workers, args.ray_address)
+        with open_executor(options, lambda line: print(f"qgdm-bench adapt: {line}")) as executor:
+            run(campaign, executor, tuple(f for f in campaign.families if f in wanted))
+    except (StudyError, ExecutorError, ValueError) as exc:
         return fail("qgdm-bench", "adapt", exc)
+    except TaskError as exc:
+        return fail("qgdm-bench", "adapt", f"{exc}; played episodes are kept")
     return 0

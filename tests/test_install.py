@@ -30,6 +30,7 @@ from qgdm_bench import SCENARIO_NAMES
 from qgdm_networks import DEMAND_LEVELS, NETWORK_NAMES
 from qgdm_service.evaluation.report import MARKDOWN_FILE, PLOT_FILE
 from qgdm_service.evaluation.store import EPISODES_FILE
+from qgdm_service.world.adaptive import TABLE_FILE
 from qgdm_service.world.schema import Maneuver
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -165,7 +166,7 @@ def test_a_packaged_example_goes_through_qgdm_decide(installed):
 
 def test_qgdm_a_decides_from_the_table_shipped_in_the_wheel(installed):
     with zipfile.ZipFile(installed.wheel) as wheel:
-        assert "qgdm_service/world/data/qgdm-a.v1.json" in wheel.namelist()
+        assert f"qgdm_service/world/data/{TABLE_FILE.name}" in wheel.namelist()
     example = json.loads(installed.run("qgdm", "example", "roundabout-2p").stdout)
     example["method"] = "qgdm-a"
     decided = installed.run("qgdm", "decide", "-", stdin=json.dumps(example))

@@ -2,8 +2,10 @@
 
 The identity is what a row's content depends on besides its key (the front end, the seed, the
 simulator settings), never which rows a run plays (scenarios, methods, episode count: a run may
-be extended) nor how they are computed (workers, executor, service options). Provenance is the
-package version and, when the code runs from a git clone, the commit.
+be extended) nor how they are computed (workers, executor, service options). One exception: a
+run that plays qgdm-a records the learned table qgdm-a decides with, so rows of two tables never
+share a folder. Provenance is the package version and, when the code runs from a git clone,
+the commit.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ from pathlib import Path
 
 import qgdm_service
 from qgdm_service.evaluation.store import ResultsStore
+from qgdm_service.world.adaptive import TABLE_NAME
+from qgdm_service.world.methods import ADAPTIVE_METHODS
 
 SOURCE_ROOT = Path(qgdm_service.__file__).resolve().parent.parent
 """The folder holding the qgdm_service package (a clone's root when run from one)."""
@@ -47,6 +51,15 @@ def provenance() -> dict[str, str]:
     return info
 
 
+def method_identity(plan: Mapping[str, object]) -> dict[str, str]:
+    """What the methods of ``plan`` (its ``methods`` list or its one ``method``) add to the
+    run's identity: ``qgdm_a_table``, the learned table's name, when qgdm-a is among them."""
+    methods = plan.get("methods", [plan.get("method")])
+    if not isinstance(methods, list | tuple) or not set(ADAPTIVE_METHODS) & set(methods):
+        return {}
+    return {"qgdm_a_table": TABLE_NAME}
+
+
 @contextmanager
 def recording(
     store: ResultsStore,
@@ -57,12 +70,15 @@ def recording(
 ) -> Iterator[ResultsStore]:
     """``store`` open for writing one run (its lock held for the block).
 
-    run.json gets the run's identity (``front_end`` and ``identity``: what defines the rows;
-    RunMismatch if the stored rows have another), ``settings`` (what the run plays, how) and
-    :func:`provenance`. ``warn(line)`` hears of each damaged line the store set aside.
+    run.json gets the run's identity (``front_end``, ``identity`` and the
+    :func:`method_identity` of ``settings``: what defines the rows; RunMismatch if the stored
+    rows have another), ``settings`` (what the run plays, how) and :func:`provenance`.
+    ``warn(line)`` hears of each damaged line the store set aside.
     """
+    settings = settings or {}
     with store.writing(
-        {"front_end": front_end, **identity}, {**(settings or {}), **provenance()}
+        {"front_end": front_end, **identity, **method_identity(settings)},
+        {**settings, **provenance()},
     ) as writing:
         for problem in writing.set_aside:
             if warn is not None:

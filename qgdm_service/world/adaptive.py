@@ -1,11 +1,13 @@
 """``qgdm-a``: qgdm-g's EWL circuit chosen per game from its context, by a learned table.
 
-The context of a game is its scenario, its number of players and a few buckets of the ego's
-payoffs (:data:`FEATURES`); the table (a small versioned data file shipped in the package,
-:data:`TABLE_FILE`, written by ``qgdm-bench adapt``) maps a context to a circuit of the paper's
-EWL family (``params.quantum`` of qgdm-g). A context the table does not name plays the paper's
-preset. The pipeline and the joint expected utility are qgdm-g's, unchanged: only the circuit
-parameters vary, so a decision is a pure function of the world state and the file.
+The context of a game is its scenario, its game shape (``2x2``: two players of two actions)
+and a few buckets of the ego's payoffs (:data:`FEATURES`). The table (a small versioned data file
+shipped in the package, :data:`TABLE_FILE`, written by ``qgdm-bench adapt``) maps keys to circuits
+of the paper's EWL family (``params.quantum`` of qgdm-g): a ``scenario:shape`` key is the default
+circuit of every game of that scenario and shape, a ``scenario:shape:buckets`` key an exception
+for one context. A game with neither plays the paper's preset. The pipeline and the joint
+expected utility are qgdm-g's, unchanged: only the circuit parameters vary, so a decision is a
+pure function of the world state and the file.
 """
 
 from __future__ import annotations
@@ -26,9 +28,14 @@ from ..engine.sources import circuit_spec
 BASE_METHOD = "qgdm-g"
 """The method whose pipeline, source and preset qgdm-a plays."""
 FORMAT = "qgdm-a"
-VERSION = 1
-"""The table format this module reads (the file's ``format`` and ``version``)."""
-TABLE_FILE = Path(__file__).parent / "data" / f"qgdm-a.v{VERSION}.json"
+VERSIONS = (1, 2)
+"""The table versions this module reads (the file's ``version``): 1 holds context keys only,
+2 adds game-shape defaults and preset exceptions (``quantum`` null)."""
+VERSION = 2
+"""The version ``qgdm-bench adapt`` writes and the package ships."""
+TABLE_NAME = f"{FORMAT}.v{VERSION}"
+"""Which table qgdm-a decides with: part of a run's identity when the run plays qgdm-a."""
+TABLE_FILE = Path(__file__).parent / "data" / f"{TABLE_NAME}.json"
 """The learned table shipped in the package."""
 
 
@@ -54,14 +61,15 @@ class TableError(ValueError):
 
 @dataclass(frozen=True)
 class Table:
-    """A learned table: bucket edges per feature, a circuit per context."""
+    """A learned table: bucket edges per feature, circuits per game shape and per context."""
 
     edges: dict[str, tuple[float, ...]]
     """Feature -> increasing bucket edges: bucket b holds ``edges[b-1] <= value < edges[b]``."""
-    circuits: dict[str, CircuitSpec]
-    """Context key -> the circuit played there."""
+    circuits: dict[str, CircuitSpec | None]
+    """Key -> the circuit played there (None: the paper's preset): ``scenario:shape`` (the
+    shape's default) or ``scenario:shape:buckets`` (one context's exception)."""
     names: dict[str, str]
-    """Context key -> the name of its candidate circuit (for reports)."""
+    """Key -> the name of its candidate circuit (for reports)."""
 
     def context(self, scenario: str, u: np.ndarray) -> str:
         """The context key of a game of ``scenario`` with payoffs ``u`` (shape ``(n, k...)``)."""
@@ -70,17 +78,24 @@ class Table:
             f"{name}{int(np.searchsorted(edges, FEATURES[name](u0), side='right'))}"
             for name, edges in self.edges.items()
         )
-        return f"{scenario}:{'x'.join(map(str, u.shape[1:]))}:{buckets}"
+        return f"{shape_key(scenario, u)}:{buckets}"
 
     def circuit(self, scenario: str, u: np.ndarray) -> CircuitSpec | None:
-        """The circuit of this game's context; None (the paper's preset) where none is learned."""
-        return self.circuits.get(self.context(scenario, u))
+        """The circuit of this game: its context's, else its shape's default, else None (the
+        paper's preset)."""
+        context = self.context(scenario, u)
+        return self.circuits.get(context if context in self.circuits else shape_key(scenario, u))
+
+
+def shape_key(scenario: str, u: np.ndarray) -> str:
+    """The key of the default circuit of ``scenario``'s games of ``u``'s shape, ``merge:2x2x2``."""
+    return f"{scenario}:{'x'.join(map(str, u.shape[1:]))}"
 
 
 def parse_table(raw: Mapping[str, object], where: str = "table") -> Table:
     """A :class:`Table` from a decoded table file (TableError on anything invalid)."""
-    if raw.get("format") != FORMAT or raw.get("version") != VERSION:
-        raise TableError(f"{where}: expected format {FORMAT!r} version {VERSION}")
+    if raw.get("format") != FORMAT or raw.get("version") not in VERSIONS:
+        raise TableError(f"{where}: expected format {FORMAT!r}, version one of {VERSIONS}")
     edges_raw, entries = raw.get("edges"), raw.get("table")
     if not isinstance(edges_raw, Mapping) or not isinstance(entries, Mapping):
         raise TableError(f"{where}: expected objects 'edges' and 'table'")
@@ -95,13 +110,18 @@ def parse_table(raw: Mapping[str, object], where: str = "table") -> Table:
         if any(b <= a for a, b in pairwise(values)):
             raise TableError(f"{where}.edges.{name}: edges must increase")
         edges[name] = tuple(float(x) for x in values)
-    circuits: dict[str, CircuitSpec] = {}
+    circuits: dict[str, CircuitSpec | None] = {}
     names: dict[str, str] = {}
     for key, entry in entries.items():
-        if not isinstance(entry, Mapping) or not isinstance(entry.get("quantum"), Mapping):
-            raise TableError(f"{where}.table[{key!r}]: expected {{'name': ..., 'quantum': {{}}}}")
+        quantum = entry.get("quantum", ()) if isinstance(entry, Mapping) else ()
+        if not isinstance(quantum, Mapping | None):
+            raise TableError(
+                f"{where}.table[{key!r}]: expected {{'name': ..., 'quantum': {{}} or null}}"
+            )
         shape = _shape_of(key, where)
-        quantum = entry["quantum"]
+        if quantum is None:  # the paper's preset: an exception to its shape's default
+            circuits[key], names[key] = None, str(entry.get("name", ""))  # type: ignore[union-attr]
+            continue
         if set(quantum) != {"gamma", "operators", "psi0", "encoding"}:
             raise TableError(f"{where}.table[{key!r}]: expected gamma, operators, psi0, encoding")
         try:
@@ -114,11 +134,13 @@ def parse_table(raw: Mapping[str, object], where: str = "table") -> Table:
 
 
 def _shape_of(key: str, where: str) -> tuple[int, ...]:
-    """The game shape of a context key ``scenario:2x2x2:buckets``."""
+    """The game shape of a key ``scenario:2x2x2`` or ``scenario:2x2x2:buckets``."""
     parts = key.split(":")
-    sizes = parts[1].split("x") if len(parts) == 3 else []
+    sizes = parts[1].split("x") if len(parts) in (2, 3) else []
     if not sizes or not all(size.isdigit() and int(size) >= 1 for size in sizes):
-        raise TableError(f"{where}.table[{key!r}]: expected a key 'scenario:2x2:buckets'")
+        raise TableError(
+            f"{where}.table[{key!r}]: expected a key 'scenario:2x2' or 'scenario:2x2:buckets'"
+        )
     return tuple(int(size) for size in sizes)
 
 

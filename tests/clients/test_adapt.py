@@ -1,5 +1,7 @@
-"""qgdm-bench adapt: a tiny real training run writes a valid table and resumes; the campaign
-file is checked (no evaluation seeds); the candidates are circuits of the paper's family."""
+"""qgdm-bench adapt: a tiny real training run writes a valid table and resumes, with the same
+table whatever the executor's workers; the acceptance rule needs a margin and both halves; the
+campaign file is checked (no evaluation seeds); the candidates are circuits of the paper's
+family."""
 
 from __future__ import annotations
 
@@ -9,10 +11,11 @@ from pathlib import Path
 
 import pytest
 
-from qgdm_bench.adapt import candidate_circuits, read_campaign, run
+from qgdm_bench.adapt import Ascent, candidate_circuits, read_campaign, run, table_file
 from qgdm_bench.tune_space import StudyError
 from qgdm_service.engine.sources import circuit_spec
-from qgdm_service.world.adaptive import load_table
+from qgdm_service.frontend.executor import LocalExecutor
+from qgdm_service.world.adaptive import load_table, parse_table
 
 CAMPAIGN = """
 output = "{out}"
@@ -46,24 +49,58 @@ def test_a_tiny_training_run_writes_a_valid_table_and_resumes(tmp_path, capsys):
     merge = {"name": "yield-1", "quantum": candidate_circuits(3)["yield-1"]}
     merge_report = {"seeds": [1, 2]}
     campaign.table.write_text(json.dumps({  # a merge run's table: kept beside this one's
-        "format": "qgdm-a", "version": 1, "edges": campaign.edges,
+        "format": "qgdm-a", "version": 2, "edges": campaign.edges,
         "table": {MERGE_CONTEXT: merge}, "training": {"families": {"merge-3p": merge_report}},
     }))  # fmt: skip
-    data = run(campaign)
+    data = run(campaign, LocalExecutor())
     table = load_table(campaign.table)
     assert json.loads(campaign.table.read_text()) == data
     assert set(table.circuits) == set(data["table"]) and data["table"][MERGE_CONTEXT] == merge
     assert data["training"]["families"]["merge-3p"] == merge_report
-    assert all(k == MERGE_CONTEXT or k.startswith("roundabout:2x2:") for k in data["table"])
+    assert all(k == MERGE_CONTEXT or k.startswith("roundabout:2x2") for k in data["table"])
     report = data["training"]["families"]["roundabout-2p"]
     assert report["seeds"] == [100000, 100002] and set(report["baselines"]) == {"cg-ms"}
-    assert report["contexts"] and all(n >= 1 for n in report["contexts"].values())
+    assert report["visits"] and all(n >= 1 for n in report["visits"].values())
+    assert len(report["fold_bounds_cr"]) == 2
     episodes = campaign.output / "roundabout-2p" / "episodes.jsonl"
     played = episodes.read_text().count("\n")
     assert played >= 3
     assert "roundabout-2p: table written" in capsys.readouterr().out
-    assert run(campaign) == data  # every episode kept: the rerun plays nothing new
+    assert run(campaign, LocalExecutor()) == data  # every episode kept: nothing new is played
     assert episodes.read_text().count("\n") == played
+
+
+def test_the_table_does_not_depend_on_the_workers(tmp_path):
+    """Two workers (a spawned pool, results in completion order) learn the one worker's table."""
+    (tmp_path / "one").mkdir(), (tmp_path / "two").mkdir()
+    alone = read_campaign(campaign_file(tmp_path / "one", episodes=4))
+    pool = read_campaign(campaign_file(tmp_path / "two", episodes=4))
+    one, two = run(alone, LocalExecutor(1)), run(pool, LocalExecutor(2))
+    assert one["table"] == two["table"]
+    assert one["training"]["families"] == two["training"]["families"]
+
+
+def test_a_change_must_win_by_the_margin_and_lose_on_neither_half():
+    ascent = Ascent({}, {}, ([0], [1]), (0.0, 0.0, 0.0), min_gain=0.01, candidates=("preset",))
+    assert ascent.wins((0.52, 0.5, 0.54), (0.5, 0.5, 0.5))
+    assert not ascent.wins((0.505, 0.5, 0.51), (0.5, 0.5, 0.5))  # below the margin
+    assert not ascent.wins((0.6, 0.49, 0.71), (0.5, 0.5, 0.5))  # one half loses
+    assert not ascent.wins((0.5, 0.5, 0.5), (0.5, 0.5, 0.5))
+
+
+def test_the_table_file_writes_what_a_key_would_not_play_anyway(tmp_path):
+    """A default equal to the preset, or an exception equal to its default, is left out; a preset
+    exception to another default is written (as null) and the file validates."""
+    campaign = read_campaign(campaign_file(tmp_path))
+    table = {"roundabout:2x2": "yield-1", "roundabout:2x2:go_vs_go0,go_worst0": "yield-1",
+             "roundabout:2x2:go_vs_go1,go_worst0": "preset", "merge:2x2x2": "preset"}  # fmt: skip
+    data = table_file(campaign, table, {})
+    assert set(data["table"]) == {"roundabout:2x2", "roundabout:2x2:go_vs_go1,go_worst0"}
+    assert data["table"]["roundabout:2x2:go_vs_go1,go_worst0"] == {
+        "name": "preset",
+        "quantum": None,
+    }
+    parse_table(data)
 
 
 @pytest.mark.parametrize(
@@ -83,6 +120,13 @@ def test_a_campaign_with_unknown_names_is_refused(tmp_path):
     path = campaign_file(tmp_path)
     path.write_text(path.read_text().replace('"roundabout-2p"', '"nowhere"'))
     with pytest.raises(StudyError, match="nowhere"):
+        read_campaign(path)
+
+
+def test_a_campaign_with_an_unknown_candidate_is_refused(tmp_path):
+    path = campaign_file(tmp_path)
+    path.write_text('candidates = ["preset", "yield-2"]\n' + path.read_text())
+    with pytest.raises(StudyError, match="yield-2"):
         read_campaign(path)
 
 

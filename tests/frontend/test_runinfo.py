@@ -1,6 +1,7 @@
 """run.json: the run's identity, what it plays, the package version and, from a clone, the
 commit; a store holding another run's rows is refused."""
 
+import json
 import subprocess
 
 import pytest
@@ -38,3 +39,27 @@ def test_rows_of_another_identity_are_refused(tmp_path):
 
 def test_outside_a_clone_there_is_no_commit(tmp_path):
     assert git_commit(tmp_path) is None
+
+
+def test_a_run_playing_qgdm_a_records_its_table_and_refuses_another_tables_rows(tmp_path):
+    """Rows of two qgdm-a tables never share a folder; a run without qgdm-a adds nothing."""
+    from qgdm_service.frontend.runinfo import method_identity
+    from qgdm_service.world.adaptive import TABLE_NAME
+
+    assert method_identity({"methods": ["qgdm-g", "idm"]}) == {}
+    assert method_identity({"method": "qgdm-a"}) == {"qgdm_a_table": TABLE_NAME}
+    plan = {"methods": ["qgdm-g", "qgdm-a"]}
+    settings = RunSettings(scenarios=("roundabout-2p",), methods=("idm",), episodes=1, seed=2)
+    job = Job(settings, ServiceOptions(in_process=True), make_player)
+    with recording(ResultsStore(tmp_path), "qgdm-x", {"seed": 2}, plan) as store:
+        run_tasks(store, job, settings.tasks(), LocalExecutor())
+    assert store.identity() == {"front_end": "qgdm-x", "seed": 2, "qgdm_a_table": TABLE_NAME}
+    run = store.read_run()
+    run["identity"]["qgdm_a_table"] = "qgdm-a.v1"  # rows an older table decided
+    (store.run_dir / "run.json").write_text(json.dumps(run))
+    again = ResultsStore(tmp_path)
+    with (
+        pytest.raises(RunMismatch, match="qgdm_a_table"),
+        recording(again, "qgdm-x", {"seed": 2}, plan),
+    ):
+        pass

@@ -1,5 +1,6 @@
-"""qgdm-a: the shipped table validates and is applied (a learned context plays its circuit, an
-unseen one the paper's preset), decisions are deterministic, params.quantum is refused."""
+"""qgdm-a: the shipped table validates and is applied (a context plays its exception, else its
+game shape's default, else the paper's preset), decisions are deterministic, params.quantum is
+refused."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from qgdm_service.engine.sources import circuit_spec
 from qgdm_service.world.adaptive import (
     BASE_METHOD,
     TABLE_FILE,
+    TABLE_NAME,
     TableError,
     load_table,
     parse_table,
@@ -32,7 +34,7 @@ YIELD_HALF = {
 }
 RAW = {
     "format": "qgdm-a",
-    "version": 1,
+    "version": 2,
     "edges": {"go_vs_go": [0.2, 0.4, 0.6], "go_worst": [0.3]},
     "table": {"roundabout:2x2:go_vs_go0,go_worst0": {"name": "yield-0.5", "quantum": YIELD_HALF}},
 }
@@ -79,12 +81,17 @@ def merge_states() -> list:
 def test_the_shipped_table_validates_and_holds_circuits_of_the_paper_family():
     table = load_table(TABLE_FILE)
     raw = json.loads(TABLE_FILE.read_text())
-    assert (raw["format"], raw["version"]) == ("qgdm-a", 1) and TABLE_FILE.name == "qgdm-a.v1.json"
-    assert set(table.circuits) == set(raw["table"])
+    assert (raw["format"], raw["version"]) == ("qgdm-a", 2) and TABLE_FILE.name == "qgdm-a.v2.json"
+    assert TABLE_NAME == "qgdm-a.v2"
+    assert set(table.circuits) == set(raw["table"]) and table.circuits
     for key, spec in table.circuits.items():
-        scenario, shape, _ = key.split(":")
+        scenario, shape = key.split(":")[:2]
         assert scenario in ("merge", "roundabout", "highway")
         shape = tuple(int(k) for k in shape.split("x"))
+        if spec is None:  # the paper's preset, an exception to its shape's default
+            assert raw["table"][key] == {"name": "preset", "quantum": None}
+            assert key.count(":") == 2 and f"{scenario}:{key.split(':')[1]}" in table.circuits
+            continue
         spec.check_shape(shape)
         assert 0.0 <= spec.gamma <= np.pi / 2
         assert spec == circuit_spec(BASE_METHOD, shape, raw["table"][key]["quantum"])
@@ -100,6 +107,24 @@ def test_a_context_picks_its_circuit_and_an_unseen_one_gets_none():
     assert table.context("roundabout", safe) == "roundabout:2x2:go_vs_go3,go_worst1"
     assert table.circuit("roundabout", safe) is None
     assert table.circuit("merge", conflict) is None  # another scenario, another context
+
+
+def test_a_shape_default_plays_where_no_context_is_learned_and_preset_can_be_an_exception():
+    yield_one = {**YIELD_HALF, "operators": [{"theta": np.pi}, {"gate": "H"}]}
+    raw = copy.deepcopy(RAW)
+    raw["table"]["roundabout:2x2"] = {"name": "yield-1", "quantum": yield_one}
+    raw["table"]["roundabout:2x2:go_vs_go3,go_worst1"] = {"name": "preset", "quantum": None}
+    table = parse_table(raw)
+    conflict = np.array([[[0.1, 0.1], [0.8, 0.8]], [[0.5, 0.5], [0.5, 0.5]]])
+    assert table.circuit("roundabout", conflict) == circuit_spec("qgdm-g", (2, 2), YIELD_HALF)
+    middle = conflict.copy()
+    middle[0, 0] = 0.5  # go_vs_go bucket 2: no exception, the shape's default
+    assert table.circuit("roundabout", middle) == circuit_spec("qgdm-g", (2, 2), yield_one)
+    safe = conflict.copy()
+    safe[0, 0] = 0.9  # the preset, by exception
+    assert table.context("roundabout", safe) in table.circuits
+    assert table.circuit("roundabout", safe) is None
+    assert table.circuit("merge", conflict) is None  # another scenario: no default either
 
 
 def test_every_qgdm_a_decision_is_qgdm_g_with_its_contexts_circuit():
@@ -156,7 +181,7 @@ def broken(edit) -> dict:
 @pytest.mark.parametrize(
     ("edit", "words"),
     [
-        (lambda r: r.update(version=2), "version 1"),
+        (lambda r: r.update(version=3), "version one of (1, 2)"),
         (lambda r: r.update(format="other"), "format"),
         (lambda r: r["edges"].update(speed=[1.0]), "unknown feature"),
         (lambda r: r["edges"].update(go_vs_go=[0.5, 0.2]), "must increase"),
@@ -167,6 +192,11 @@ def broken(edit) -> dict:
             ),
             "scenario:2x2:buckets",
         ),
+        (
+            lambda r: r["table"].update({"roundabout": {"name": "x", "quantum": None}}),
+            "'scenario:2x2'",
+        ),
+        (lambda r: next(iter(r["table"].values())).pop("quantum"), "or null"),
         (lambda r: next(iter(r["table"].values()))["quantum"]["operators"].pop(), "operator"),
         (lambda r: next(iter(r["table"].values()))["quantum"].pop("gamma"), "gamma"),
         (lambda r: next(iter(r["table"].values()))["quantum"].update(psi0=[1.0]), "psi"),
@@ -184,3 +214,31 @@ def test_an_unreadable_table_file_is_a_table_error(tmp_path):
     path.write_text("{not json")
     with pytest.raises(TableError, match=r"t\.json"):
         load_table(path)
+
+
+def test_the_version_1_table_still_reads_as_contexts_only():
+    """The first table (its rows' run identity says qgdm-a.v1) keeps its meaning."""
+    v1 = TABLE_FILE.with_name("qgdm-a.v1.json")
+    table = load_table(v1)
+    assert json.loads(v1.read_text())["version"] == 1
+    assert table.circuits and all(key.count(":") == 2 for key in table.circuits)
+
+
+def test_where_the_table_plays_the_uniform_joint_qgdm_a_decides_as_cg_epd():
+    """yield-0.5's distribution is uniform (to the last bits: |amplitude|^2 of 1/2-amplitudes),
+    so step 3 is cg-epd's up to rounding far below the 1e-9 tie tolerance (steps 1 and 2 are
+    every game method's): the shipped roundabout 2x2 default."""
+    uniform = circuit_spec(BASE_METHOD, (2, 2), YIELD_HALF)
+    table, compared = shipped_table(), 0
+    for state in roundabout_states():
+        got = decide(state)
+        if table.circuit(state.scenario, np.array(got.game.payoffs)) != uniform:
+            continue
+        want = decide(msgspec.structs.replace(state, method="cg-epd"))
+        for field in ("maneuver", "target_accel", "target_lane", "step"):
+            assert getattr(got, field) == getattr(want, field), field
+        if got.step == "expected_utility":
+            compared += 1
+            assert got.expected_utility == pytest.approx(want.expected_utility, abs=1e-14)
+            assert np.allclose(got.joint_probabilities, want.joint_probabilities, atol=1e-15)
+    assert compared > 0, "no example state reached step 3 under the uniform joint"
