@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from qgdm_bench.adapt import Ascent, candidate_circuits, read_campaign, run, table_file
+from qgdm_bench.adapt import Ascent, read_campaign, run, table_file
+from qgdm_bench.adapt_play import candidate_circuits
 from qgdm_bench.tune_space import StudyError
 from qgdm_service.engine.sources import circuit_spec
 from qgdm_service.frontend.executor import LocalExecutor
