@@ -21,7 +21,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
@@ -123,30 +123,48 @@ def _two_phase(game: ScenarioGame) -> bool:
     return any(a.entry_accel is not None for player in game.actions for a in player)
 
 
-@dataclass(slots=True, eq=False)
 class _Pass:
     """The rows of the games of one pass, as Python lists (one array each, later)."""
 
-    two_phase: bool
-    layouts: list[tuple[Layout, int, int]] = field(default_factory=list)
-    """Each game's layout, its first pair and first player row in the pass."""
-    frames: list[np.ndarray] = field(default_factory=list)
-    accels: list[float] = field(default_factory=list)
-    entry: list[float] = field(default_factory=list)
-    lateral: list[float] = field(default_factory=list)
-    start_speed: list[float] = field(default_factory=list)
-    row_shifts: list[int] = field(default_factory=list)
-    ring: list[bool] = field(default_factory=list)
-    constants: list[tuple[float, float, float]] = field(default_factory=list)
-    """Per game: safe headway, safe gap, ttc_ref."""
-    keys: list[tuple[tuple[int, ...], int]] = field(default_factory=list)
-    """Per game: its layout's shape and frame vehicle count."""
-    pair_count: int = 0
-    player_count: int = 0
-    pair_rows: tuple[np.ndarray, np.ndarray] | None = None
-    """Several games: the row j and the player row i of every pair (see ``prepare_pairs``)."""
-    alone: int = 0
-    """One game: its number of player rows (its pairs are broadcast); several: 0."""
+    __slots__ = (
+        "accels",
+        "alone",
+        "constants",
+        "entry",
+        "frames",
+        "keys",
+        "lateral",
+        "layouts",
+        "pair_count",
+        "pair_rows",
+        "player_count",
+        "ring",
+        "row_shifts",
+        "start_speed",
+        "two_phase",
+    )  # fmt: skip
+
+    def __init__(self, two_phase: bool) -> None:
+        self.two_phase = two_phase
+        self.layouts: list[tuple[Layout, int, int]] = []
+        """Each game's layout, its first pair and first player row in the pass."""
+        self.frames: list[np.ndarray] = []
+        self.accels: list[float] = []
+        self.entry: list[float] = []
+        self.lateral: list[float] = []
+        self.start_speed: list[float] = []
+        self.row_shifts: list[int] = []
+        self.ring: list[bool] = []
+        self.constants: list[tuple[float, float, float]] = []
+        """Per game: safe headway, safe gap, ttc_ref."""
+        self.keys: list[tuple[tuple[int, ...], int]] = []
+        """Per game: its layout's shape and frame vehicle count."""
+        self.pair_count = 0
+        self.player_count = 0
+        self.pair_rows: tuple[np.ndarray, np.ndarray] | None = None
+        """Several games: the row j and the player row i of every pair (``prepare_pairs``)."""
+        self.alone = 0
+        """One game: its number of player rows (its pairs are broadcast); several: 0."""
 
     def add(self, game: ScenarioGame, params: Params) -> None:
         """The rows of ``game``, scored with ``params``, after those already added."""
@@ -227,10 +245,10 @@ class _Pass:
         return np.array(target).take(self.pair_rows[1])
 
     def mirror_zeros(self, safety: np.ndarray, beside: np.ndarray) -> None:
-        """Zero the safety of a pair of two player rows (j, i) where (i, j) is ``beside``."""
+        """Zero the safety of a pair of two player rows (j, i) where (i, j) is ``beside`` (both
+        ``(rows, m)`` for a game alone, one entry per pair for several)."""
         if m := self.alone:
-            square = slice(0, m * m)
-            np.putmask(safety[square].reshape(m, m), beside[square].reshape(m, m).T, 0.0)
+            np.putmask(safety[:m], beside[:m].T, 0.0)
         else:
             played = self.joined("played")
             safety[played[beside.take(self.joined("mirror"))]] = 0.0
@@ -287,12 +305,12 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
     worst.reshape(-1)[
         g.pair_index("self_slice" if len(items) == 1 else "selves")
     ] = -1.0  # a row against itself scores 1
-    safety = np.negative(worst, out=worst).reshape(-1)
+    safety = np.negative(worst, out=worst)  # (rows, m) for a game alone, else one per pair
     if any(g.row_shifts):
         lane_j, _lane_i = g.sides(lane)
         beside = _alongside(
             distance[:during], crossed[: during - 1], lane_j, g.targets(lane), half[0]
-        ).reshape(-1)
+        )
         np.putmask(safety, beside, 0.0)
         g.mirror_zeros(safety, beside)  # both ways between lane changers
 
@@ -311,13 +329,12 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
 
 def _between(safety: np.ndarray, g: _Pass) -> list[np.ndarray]:
     """Per game, ``(P, n)``: each player's worst pair safety in each profile (``safety``: per
-    pair of the pass); games laid out alike are reduced together."""
+    pair, ``(rows, m)`` for a game alone); games laid out alike are reduced together."""
     if m := g.alone:
         layout = g.layouts[0][0]
-        pairs = safety.reshape(-1, m)
-        worst = pairs.take(layout.pairs).min(axis=0)
+        worst = safety.take(layout.pairs).min(axis=0)  # safety: (rows, m)
         if len(layout.source_list) > m:
-            worst = np.minimum(worst, pairs[m:].min(axis=0).take(layout.rows))
+            worst = np.minimum(worst, safety[m:].min(axis=0).take(layout.rows))
         return [worst]
     alike: dict[tuple[tuple[int, ...], int], list[int]] = {}
     for index, key in enumerate(g.keys):
