@@ -38,8 +38,9 @@ _MAX_CORRECTIONS = 6
 _MAX_STEPS = 400
 _MIN_STEP = 1e-7
 _FIRST_STEP = 0.3
-_MAX_STEP = 1.0
-"""Longest step along the branch: longer ones can cross an S-shaped fold unseen."""
+_MAX_STEP = 0.25
+"""Longest step along the branch: longer ones can cross an S-shaped fold unseen (steps of 1.0
+jumped folds of 4 of 1,277 road games onto another QRE)."""
 _MAX_ACCEL = 2.0
 _MAX_DIST = 0.4
 _MAX_CONTRACTION = 0.6
