@@ -5,6 +5,7 @@ family."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -151,3 +152,80 @@ def test_the_candidates_are_the_preset_and_circuits_of_the_paper_family(players)
         ego = spec.operators[0].theta
         if name.startswith("yield-"):  # U(theta) on |0>: the ego yields with sin^2(theta / 2)
             assert math.sin(ego / 2) ** 2 == pytest.approx(float(name.removeprefix("yield-")))
+
+
+def test_the_shipped_table_is_what_a_roundabout_2p_run_writes_beside_the_carried_families(
+    tmp_path,
+):
+    """v2 trained roundabout-2p only; merge-3p's and roundabout-3p's entries and reports are
+    v1's, carried. A run of roundabout-2p alone (its learned default, its report) keeps them:
+    it writes the shipped file, byte for byte."""
+    from qgdm_bench.adapt import learned_elsewhere, write_table
+    from qgdm_service.world.adaptive import TABLE_FILE
+
+    shipped = TABLE_FILE.read_text()
+    families = json.loads(shipped)["training"]["families"]
+    assert {f: r.get("table") for f, r in families.items()} == {
+        "merge-3p": "qgdm-a.v1", "roundabout-3p": "qgdm-a.v1", "roundabout-2p": None,
+    }  # fmt: skip
+    campaign = read_campaign(Path("campaigns/adaptive.toml"))
+    copy = tmp_path / TABLE_FILE.name
+    copy.write_text(shipped)
+    campaign = dataclasses.replace(campaign, table=copy)
+    table, frozen = learned_elsewhere(campaign, ("roundabout-2p",))
+    assert "roundabout:2x2" not in frozen  # the run may still learn its own default
+    write_table(campaign, {**table, "roundabout:2x2": "yield-0.5"},
+                {"roundabout-2p": families["roundabout-2p"]})  # fmt: skip
+    assert copy.read_text() == shipped
+
+
+def carried_family_states(family: str, seeds: tuple[int, ...]) -> list:
+    """Every state qgdm-a (the shipped table) decided in real held-out episodes of ``family``."""
+    from qgdm_bench.highway.episode import run_episode
+    from qgdm_bench.highway.scenarios import make_scenario
+    from qgdm_service.world.decide import decide
+
+    env, states = make_scenario(family), []
+
+    def record(state):
+        states.append(state)
+        return decide(state)
+
+    for seed in seeds:
+        run_episode(env, record, family, "qgdm-a", seed - 200000, seed)
+    return states
+
+
+@pytest.mark.parametrize(
+    ("family", "seeds"),
+    [("merge-3p", (200007, 200011)), ("roundabout-3p", (200000, 200003))],
+)
+def test_qgdm_a_v2_decides_as_v1_in_the_families_it_carries(family, seeds):
+    """In merge-3p and roundabout-3p every game state of real episodes gets v1's decision (v1's
+    circuit inside qgdm-g), except the roundabout's 2-player games: v2 retrained those, and
+    they play its 2x2 default (the uniform joint) in every roundabout family."""
+    import msgspec
+    import numpy as np
+
+    from qgdm_service.world.adaptive import BASE_METHOD, TABLE_FILE, shipped_table
+    from qgdm_service.world.decide import decide
+
+    v1_file = TABLE_FILE.parent / "qgdm-a.v1.json"
+    v1, v1_raw, v2 = load_table(v1_file), json.loads(v1_file.read_text()), shipped_table()
+    states, learned, changed = carried_family_states(family, seeds), 0, 0
+    for state in states:
+        got = decide(state)
+        u = np.array(got.game.payoffs) if got.game else None
+        if u is not None and u.shape == (2, 2, 2) and state.scenario == "roundabout":
+            assert v2.circuit(state.scenario, u) == v2.circuits["roundabout:2x2"]
+            continue
+        entry = v1_raw["table"].get(v1.context(state.scenario, u), {}) if u is not None else {}
+        params = {**state.params, **({"quantum": entry["quantum"]} if entry else {})}
+        learned += bool(entry) and got.step == "expected_utility"
+        want = decide(msgspec.structs.replace(state, method=BASE_METHOD, params=params))
+        for field in ("maneuver", "target_accel", "target_lane", "step", "expected_utility"):
+            assert getattr(got, field) == getattr(want, field), (state.request_id, field)
+        paper = decide(msgspec.structs.replace(state, method=BASE_METHOD))
+        changed += got.maneuver != paper.maneuver
+    assert len(states) >= 20 and learned >= 2, (len(states), learned)
+    assert changed > 0, "v1's circuits never changed qgdm-g's maneuver: the test shows nothing"
