@@ -55,7 +55,9 @@ def test_two_replicas_share_the_load_and_a_sigkilled_one_loses_no_request(replic
 
         results: list = []
         stop = threading.Event()
-        streams = [threading.Thread(target=_stream, args=(c, results, stop, n)) for n in (1, 8)]
+        streams = [
+            threading.Thread(target=_stream, args=(c, results, stop, n)) for n in (1, 1, 1, 8, 50)
+        ]
         for t in streams:
             t.start()
         try:
