@@ -28,6 +28,7 @@ from pathlib import Path
 from qgdm_bench.highway.episode import RunSettings, make_player, run_episode
 from qgdm_bench.highway.scenarios import SCENARIOS, make_scenario
 from qgdm_service.evaluation.metrics import EpisodeRecord
+from qgdm_service.evaluation.rows import CLOCK_COLUMNS
 from qgdm_service.frontend.executor import Job, Task, init_pool_worker, play_in_pool
 from qgdm_service.frontend.service import ServiceOptions
 from qgdm_service.service.client import InProcessClient, QGDMClient
@@ -39,7 +40,6 @@ SERVICE_OVERHEAD = 0.10
 SCALE_TARGET = 1.7
 """Episodes/s with two workers over one worker."""
 POOL_SCENARIOS = ("merge-2p", "merge-3p", "roundabout-2p", "roundabout-3p")
-WALL_FIELDS = ("decision_ms", "decision_p50_ms", "decision_p99_ms", "wall_s")
 
 
 class PathTotals:
@@ -60,7 +60,7 @@ class PathTotals:
             self.waiting += r.decision_ms * r.decisions / 1e3
             self.decisions += r.decisions
             self.fallbacks += r.fallbacks
-            fields = [f for f in r.__struct_fields__ if f not in WALL_FIELDS]
+            fields = [f for f in r.__struct_fields__ if f not in CLOCK_COLUMNS]
             self.rows[r.key()] = tuple(getattr(r, f) for f in fields)
 
     @property
