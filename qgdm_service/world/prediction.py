@@ -18,7 +18,6 @@ them: the same values, fewer calls).
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -30,7 +29,7 @@ import numpy as np
 from .games.base import ScenarioGame
 from .layout import Layout, end_to_end, layout_of
 from .models.idm import resolved_idm, traffic_accels
-from .params import Params
+from .params import Params, half_way
 
 MIN_SAFE_GAP = 0.1
 """Floor of the safe gap, m (keeps the safety score defined at standstill with s0 = 0)."""
@@ -53,21 +52,13 @@ def _times(
     else:
         at, done = np.array(profile).T
         share = np.interp(t, at, done)
-        switch, end = _half_way(profile), profile[-1][0]
+        switch, end = half_way(profile), profile[-1][0]
     times = tuple(
         a[:, None] for a in (t, share, np.minimum(t, switch), np.maximum(t - switch, 0.0))
     )
     for array in times:
         array.setflags(write=False)
     return (*times, int(np.count_nonzero(t <= end)))
-
-
-def _half_way(profile: tuple[tuple[float, float], ...]) -> float:
-    """When a lateral profile reaches half the lane (the vehicle is then in its new lane)."""
-    for (t0, s0), (t1, s1) in itertools.pairwise(profile):
-        if s1 >= 0.5:
-            return t0 + (t1 - t0) * (0.5 - s0) / (s1 - s0)
-    return profile[-1][0]  # unreachable: a valid profile ends at share 1
 
 
 @dataclass(frozen=True, slots=True, eq=False)

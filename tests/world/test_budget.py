@@ -41,9 +41,10 @@ def test_too_expensive_is_a_documented_error_code():
     assert COST_LIMIT_MS == 50.0 and COST_LIMIT_MS / 1e3 < TIME_BUDGET_S <= 0.2
 
 
-@pytest.mark.parametrize(("players", "size"), [(4, "3x3x3x3x3"), (3, "3x3x3x3"), (2, "3x3x3")])
+@pytest.mark.parametrize(("players", "size"), [(4, "2x3x3x3x3"), (3, "2x3x3x3"), (2, "2x3x3")])
 def test_a_highway_game_cg_ms_cannot_solve_in_time_is_refused_before_computing(players, size):
-    # players 4: minutes of equilibrium search before the budget; players 2: 1 to 5 s.
+    # players 4: minutes of equilibrium search before the budget; players 2: 1 to 5 s. The ego
+    # has 2 actions: its lane change left would brake hard behind v08 with v07 closing behind.
     error, took = refusal(request("highway", "cg-ms", players=players, horizon=10))
     assert (error.code, error.path) == ("too_expensive", "$.params")
     assert f"on a {size} game is estimated at" in error.message

@@ -102,7 +102,7 @@ def highway(ego_lane: int, others: list[Vehicle], params: dict | None = None) ->
 
 
 def test_highway_player_is_the_nearest_vehicle_and_the_count_is_configurable():
-    others = [Vehicle("near", 2, 95.0, 25.0), Vehicle("next", 1, 120.0, 25.0)]
+    others = [Vehicle("near", 2, 95.0, 25.0), Vehicle("next", 0, 120.0, 25.0)]
     assert game(highway(1, others)).players == ("ego", "near")
     assert game(highway(1, others, {"players": 2})).players == ("ego", "near", "next")
     g = game(highway(1, others))

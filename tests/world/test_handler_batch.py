@@ -122,6 +122,11 @@ def test_the_states_of_a_batch_share_one_time_budget():
     (how many fit before it is spent depends on the machine's speed)."""
     tree = json.loads((EXAMPLES / "highway.json").read_bytes())
     tree |= {"method": "cg-qre", "params": {"players": 4, "horizon": 10}}
+    # v07 10 m further back, so that it does not block the ego's lane change left (it would
+    # come beside the ego braking behind v08): a 3x3x3x3x3 game.
+    for vehicle in tree["vehicles"]:
+        if vehicle["id"] == "v07":
+            vehicle["s"] -= 10.0
     started = time.monotonic()
     reply, ok = handle(encode_batch([json.dumps(tree).encode()] * 8, "long"))
     elapsed = time.monotonic() - started

@@ -3,7 +3,8 @@
 It plays against the ``players`` vehicles nearest to it within ``window`` (the QGDM paper:
 one), on its own lane or a neighbouring one. EV: 0 Change-lane-left, 1 Change-lane-right,
 2 Idle, each with the IDM acceleration behind the target lane's leader; IV: 0 Accelerate,
-1 Decelerate, 2 Idle. Lane changes to lanes that do not exist are removed.
+1 Decelerate, 2 Idle. Lane changes to lanes that do not exist are removed, and so are lane
+changes the road blocks (:func:`blocked`).
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ import numpy as np
 
 from ..frame import Frame
 from ..models.idm import follow_accel
+from ..models.kinematics import comes_beside
+from ..models.mobil import moves_to
 from ..params import IdmParams, Params
 from ..schema import WorldState
 from .base import Action, Columns, Placement, Scenario, action, lane_frame
@@ -32,7 +35,8 @@ def place(state: WorldState, params: Params, ego_index: int, v: Columns) -> Plac
 def ego_actions(
     state: WorldState, params: Params, frame: Frame, idm: IdmParams, placement: Placement
 ) -> tuple[Action, ...]:
-    """The existing lane changes, then Idle, each following its target lane's leader."""
+    """The open lane changes (:func:`blocked`), then Idle, each following its target lane's
+    leader."""
     ego_lane = int(frame.lane[0])
     moves = [
         (name, shift)
@@ -44,9 +48,62 @@ def ego_actions(
     # Until it has crossed, a lane changer also follows the leader of its own lane (as
     # highway-env's IDM does): the lane change gains nothing on that leader's risk.
     own = accels[-1]
-    return tuple(
+    actions = [
         action(name, accel, shift, min(accel, own) if shift else None)
         for (name, shift), accel in zip(moves, accels, strict=True)
+    ]
+    return tuple(
+        a for a in actions if not a.lane_shift or not blocked(state, frame, a, params, idm)
+    )
+
+
+def blocked(
+    state: WorldState, frame: Frame, lane_change: Action, params: Params, idm: IdmParams
+) -> bool:
+    """Whether a vehicle is, or comes, beside the ego in its target lane while it moves there:
+    a vehicle of that lane, or one of the lane beyond it that heads for the target lane already
+    or that MOBIL moves into it in the same instant (each keeping its speed; the ego as its
+    action says, until the lane change ends).
+
+    Such a lane change is a collision whatever anyone else does. Scored only as one (payoff 0)
+    it still won where every action scored 0 (a spawn behind a slow leader with a close
+    follower), being the first action; removed, the ego keeps its lane and brakes. The lane
+    beyond counts because a simulator's own lane-change rule (MOBIL) looks for the ego in the
+    ego's old lane, where it still is until it is half across.
+    """
+    switch = params.lane_change_half_way
+    phases = (
+        (switch, lane_change.entry_accel),
+        (params.lane_change_duration - switch, lane_change.accel),
+    )
+    target = frame.lane[0] + lane_change.lane_shift
+    beyond = target + lane_change.lane_shift
+    x0, v0, length0 = frame.x[0], frame.speed[0], frame.length[0]
+    for j, (x, v, length, lane) in enumerate(
+        zip(frame.x, frame.speed, frame.length, frame.lane, strict=True)
+    ):
+        if (
+            lane in (target, beyond)
+            and comes_beside(x - x0, v, v0, phases, 0.5 * (length + length0))
+            and (lane == target or _enters(state, frame, j, target, params, idm))
+        ):
+            return True
+    return False
+
+
+ENTERING_HEADING = 0.01
+"""rad: a vehicle heading this much towards a neighbouring lane is moving into it."""
+
+
+def _enters(
+    state: WorldState, frame: Frame, j: int, lane: float, params: Params, idm: IdmParams
+) -> bool:
+    """Whether frame vehicle ``j`` of a neighbouring lane moves into ``lane``: it heads there
+    (the world state's heading), or MOBIL moves it there."""
+    towards = 1.0 if lane > frame.lane[j] else -1.0  # heading is positive to the left
+    vehicle = next(v for v in state.vehicles if v.id == frame.ids[j])
+    return vehicle.heading * towards > ENTERING_HEADING or moves_to(
+        frame, j, int(lane), idm, params
     )
 
 

@@ -1,6 +1,9 @@
-"""Constant-acceleration kinematics of the ego: fitting a merge gap, stopping behind a leader."""
+"""Constant-acceleration kinematics of the ego: fitting a merge gap, stopping behind a leader,
+meeting a vehicle beside it."""
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 from ..frame import Frame
 from ..params import IdmParams, Params
@@ -50,3 +53,31 @@ def stopping_decel(frame: Frame, ahead: int | None, s0: float) -> float:
 def stopping_at(speed: float, distance: float) -> float:
     """Braking (m/s², at most MAX_BRAKE) that stops from ``speed`` within ``distance`` > 0."""
     return min(speed**2 / (2.0 * distance), MAX_BRAKE)
+
+
+def comes_beside(
+    ahead: float,
+    speed: float,
+    ego_speed: float,
+    phases: Sequence[tuple[float, float]],
+    reach: float,
+) -> bool:
+    """Whether a vehicle ``ahead`` m in front of the ego (negative: behind), keeping ``speed``,
+    comes within ``reach`` of it (centre to centre) or passes it, while the ego holds each
+    ``(duration, acceleration)`` of ``phases`` in turn, its speed floored at 0.
+
+    Between the ends of a phase and the moment both speeds are equal the distance is monotonic,
+    so those points decide.
+    """
+    d, v, seen = ahead, ego_speed, [ahead]
+    for duration, a in phases:
+        moving = min(duration, v / -a) if a < 0.0 else duration
+        if a != 0.0 and 0.0 < (level := (speed - v) / a) < moving:
+            seen.append(d + (speed - v) * level - 0.5 * a * level * level)
+        d += (speed - v) * moving - 0.5 * a * moving * moving
+        v = max(v + a * moving, 0.0) if moving == duration else 0.0
+        seen.append(d)
+        if moving < duration:  # stopped for the rest of the phase
+            d += speed * (duration - moving)
+            seen.append(d)
+    return min(map(abs, seen)) < reach or min(seen) < 0.0 < max(seen)

@@ -23,24 +23,39 @@ def best_lane(
 
 
 def incentive(
-    f: Frame, lane: int, old_leader: int | None, own: float, model: IdmParams, params: Params
+    f: Frame,
+    lane: int,
+    old_leader: int | None,
+    own: float,
+    model: IdmParams,
+    params: Params,
+    who: int = 0,
 ) -> tuple[float | None, float]:
-    """MOBIL incentive of moving to ``lane`` (None if unsafe) and the ego's new acceleration."""
-    new_leader = f.neighbour(0, lane)
-    new_follower = f.neighbour(0, lane, ahead=False)
-    new_own = follow_accel(f, 0, new_leader, model)
+    """MOBIL incentive of moving frame vehicle ``who`` (the ego unless told) to ``lane`` (None
+    if unsafe) and its new acceleration; ``old_leader`` and ``own``: its leader and IDM now."""
+    new_leader = f.neighbour(who, lane)
+    new_follower = f.neighbour(who, lane, ahead=False)
+    new_own = follow_accel(f, who, new_leader, model)
     gain = new_own - own
     if new_follower is not None:
         before = follow_accel(f, new_follower, new_leader, model)
-        after = follow_accel(f, new_follower, 0, model)
+        after = follow_accel(f, new_follower, who, model)
         if after < -params.mobil_b_safe:
             return None, new_own
         gain += params.mobil_politeness * (after - before)
-    old_follower = f.neighbour(0, int(f.lane[0]), ahead=False)
+    old_follower = f.neighbour(who, int(f.lane[who]), ahead=False)
     if old_follower is not None:
-        before = follow_accel(f, old_follower, 0, model)
+        before = follow_accel(f, old_follower, who, model)
         after = follow_accel(f, old_follower, old_leader, model)
         gain += params.mobil_politeness * (after - before)
     if new_leader is not None and new_own < -params.mobil_b_safe:
         return None, new_own
     return gain, new_own
+
+
+def moves_to(f: Frame, who: int, lane: int, model: IdmParams, params: Params) -> bool:
+    """Whether MOBIL moves frame vehicle ``who`` to ``lane`` (a gain over the threshold, safe)."""
+    old_leader = f.neighbour(who, int(f.lane[who]))
+    own = follow_accel(f, who, old_leader, model)
+    gain, _accel = incentive(f, lane, old_leader, own, model, params, who)
+    return gain is not None and gain > params.mobil_threshold
