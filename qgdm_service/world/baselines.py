@@ -53,9 +53,10 @@ def cor_mp(payoffs: np.ndarray) -> tuple[int, list[float]]:
     return int(np.argmax(values)), values.tolist()
 
 
-def cor_mp_choice(game: ScenarioGame, params: Params) -> Choice:
-    """COR-MP on ``game`` (built with ``keep_speed=True``): its action and the game played."""
-    u = payoff_array(game, params)
+def cor_mp_choice(game: ScenarioGame, params: Params, payoffs: np.ndarray | None = None) -> Choice:
+    """COR-MP on ``game`` (built with ``keep_speed=True``): its action and the game played;
+    ``payoffs``: the game's, if already computed (``decide_many`` computes a batch's together)."""
+    u = payoff_array(game, params) if payoffs is None else payoffs
     index, values = cor_mp(u)
     action = game.actions[0][index]
     return Choice(action.maneuver, action.accel, action.lane_shift, _played_game(game, u), values)
@@ -112,3 +113,8 @@ BASELINES: dict[str, Callable[[ScenarioGame, Params], Choice]] = {
     "idm-mobil": mobil,
 }
 """Each baseline method's rule, by its name in :mod:`.methods`."""
+SCORED_BASELINES: dict[str, Callable[[ScenarioGame, Params, np.ndarray], Choice]] = {
+    "cor-mp": cor_mp_choice,
+}
+"""The baselines that choose on the game's payoffs, by name: ``decide`` computes the payoffs
+first (a batch's together, as the game methods') and passes them in."""

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..engine import Budget, BudgetExceeded, Game, GameError, solve
 from .adaptive import BASE_METHOD, shipped_table
-from .baselines import BASELINES
+from .baselines import BASELINES, SCORED_BASELINES
 from .errors import QUOTED_MESSAGE_LIMIT, WorldError, clip
 from .games.base import ScenarioGame
 from .games.registry import build_game
@@ -61,7 +61,7 @@ def decide(state: WorldState, budget: Budget | None = None) -> DecisionMsg:
         budget = request_budget()
     staged = _stage(state, start)
     start = perf_counter_ns()
-    if staged.method.game:
+    if staged.scored:
         staged.payoffs = payoff_array(staged.game, staged.params)
     return _decision(staged, budget, start)
 
@@ -74,8 +74,9 @@ def decide_many(
     :func:`request_budget`).
 
     In stages, so that a batch's games share the payoff passes (:func:`.payoffs.payoff_arrays`):
-    every state's game is built, then every game method's payoffs are computed together, then
-    each game is solved. Each decision is the one the state would get alone; its
+    every state's game is built, then the payoffs of every game that needs them (the game
+    methods', COR-MP's) are computed together, then each game is solved (or its baseline
+    applied). Each decision is the one the state would get alone; its
     ``elapsed_us`` is its own stages plus its share of the shared payoff pass.
     """
     if budget is None:
@@ -87,7 +88,7 @@ def decide_many(
             staged.append(_stage(state, start))
         except Exception as exc:  # reported in the state's place
             staged.append(exc)
-    playing = [s for s in staged if isinstance(s, _Staged) and s.method.game]
+    playing = [s for s in staged if isinstance(s, _Staged) and s.scored]
     if playing:
         start = perf_counter_ns()
         payoffs = _payoffs(playing)
@@ -107,8 +108,10 @@ class _Staged:
     game: ScenarioGame
     elapsed_ns: float
     """Time spent on this state so far."""
+    scored: bool
+    """Whether its method decides on the game's payoffs (a game method, COR-MP)."""
     payoffs: np.ndarray | Exception | None = None
-    """A game method's payoffs (or why they could not be computed)."""
+    """The game's payoffs if ``scored`` (or why they could not be computed)."""
 
 
 def _stage(state: WorldState, start: int) -> _Staged:
@@ -127,7 +130,8 @@ def _stage(state: WorldState, start: int) -> _Staged:
             "invalid_value", f"eu only applies to game methods, not {method.name!r}", "$.params.eu"
         )
     game = build_game(state, params, keep_speed=method.keep_speed)
-    return _Staged(state, method, params, game, perf_counter_ns() - start)
+    scored = method.game or method.name in SCORED_BASELINES
+    return _Staged(state, method, params, game, perf_counter_ns() - start, scored)
 
 
 def _payoffs(playing: list[_Staged]) -> list[np.ndarray | Exception]:
@@ -157,10 +161,10 @@ def _decision(staged: _Staged, budget: Budget, start: int) -> DecisionMsg:
     """Solve the staged game with its method (or apply its baseline), from ``start``."""
     state, method, params, game = staged.state, staged.method, staged.params, staged.game
     extra: dict[str, object] = {}
+    u = staged.payoffs
+    if isinstance(u, Exception):
+        raise u
     if method.game:
-        u = staged.payoffs
-        if isinstance(u, Exception):
-            raise u
         assert u is not None, "a game method's payoffs are computed before it is solved"
         labels = game.labels
         engine_method, quantum = method.name, params.quantum
@@ -190,7 +194,10 @@ def _decision(staged: _Staged, budget: Budget, start: int) -> DecisionMsg:
             "leakage": result.leakage,
         }
     else:
-        choice = BASELINES[method.name](game, params)
+        if u is None:
+            choice = BASELINES[method.name](game, params)
+        else:
+            choice = SCORED_BASELINES[method.name](game, params, u)
         maneuver, accel, shift = choice.maneuver, choice.accel, choice.lane_shift
         step, info = BASELINE_STEP, choice.game
         if choice.expected_utility is not None:

@@ -106,3 +106,14 @@ def test_a_bad_state_in_a_batch_spoils_none_of_the_others():
     assert isinstance(out[1], WorldError) and out[1].path.startswith("$.params")
     assert comparable(out[0]) == comparable(out[2]) == comparable(decide(good))
     assert np.isfinite(out[0].elapsed_us)
+
+
+def test_cor_mp_in_a_batch_shares_the_payoff_passes(monkeypatch):
+    states = [msgspec.structs.replace(s, method="cor-mp", params={}) for s in STATES[:40]]
+    alone = [comparable(decide(state)) for state in states]
+    passes = []
+    real = prediction._predict_pass
+    monkeypatch.setattr(prediction, "_predict_pass", lambda i, t: passes.append(i) or real(i, t))
+    together = decide_many(states)
+    assert sum(map(len, passes)) == len(states) and len(passes) < len(states) / 4
+    assert [comparable(o) for o in together] == alone
