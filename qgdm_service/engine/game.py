@@ -74,6 +74,17 @@ class Game:
         u.setflags(write=False)
         return cls(u, labels)
 
+    @classmethod
+    def of_floats(cls, payoffs: np.ndarray, actions: tuple[tuple[str, ...], ...]) -> Game:
+        """A game from a float array already shaped ``(n, k_0, ..., k_{n-1})`` and one label
+        tuple per player to match, as a caller that builds both itself holds them (``decide``):
+        only finiteness is checked, the rest holds by construction. The array is made
+        read-only, not copied."""
+        if not np.isfinite(payoffs).all():
+            raise GameError("payoffs: contains NaN or infinity")
+        payoffs.setflags(write=False)
+        return cls(payoffs, actions)
+
     @property
     def n_players(self) -> int:
         return self.payoffs.shape[0]

@@ -171,7 +171,7 @@ def _decision(staged: _Staged, budget: Budget, start: int) -> DecisionMsg:
         if method.adaptive:  # qgdm-a: qgdm-g with the learned circuit of this game's context
             engine_method, quantum = BASE_METHOD, shipped_table().circuit(game.scenario, u)
         try:
-            result = solve(Game.create(u, labels), engine_method, quantum, budget, eu=params.eu)
+            result = solve(Game.of_floats(u, labels), engine_method, quantum, budget, eu=params.eu)
         except BudgetExceeded as exc:
             message = f"{exc}; lower params.players or choose another method"
             raise WorldError("too_expensive", message, "$.params") from None

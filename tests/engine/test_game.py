@@ -1,4 +1,5 @@
-"""Game.create: what a valid game looks like, and a readable GameError for every invalid one."""
+"""Game.create and Game.of_floats: what a valid game looks like, and a readable GameError for every
+invalid one."""
 
 from __future__ import annotations
 
@@ -108,3 +109,17 @@ def test_labels_must_match_action_count_of_each_player() -> None:
 
 def test_game_error_is_a_value_error() -> None:
     assert issubclass(GameError, ValueError)
+
+
+def test_of_floats_keeps_the_array_read_only_and_refuses_non_finite_payoffs() -> None:
+    payoffs = np.arange(8, dtype=float).reshape(2, 2, 2) / 8
+    labels = (("Merge", "Decelerate"), ("Accelerate", "Decelerate"))
+    game = Game.of_floats(payoffs, labels)
+    assert game.payoffs is payoffs and game.actions == labels
+    assert game.shape == Game.create(payoffs, labels).shape == (2, 2)
+    with pytest.raises(ValueError):
+        game.payoffs[0, 0, 0] = 1.0
+    bad = payoffs.copy()
+    bad[1, 0, 1] = math.nan
+    with pytest.raises(GameError, match="payoffs: contains NaN or infinity"):
+        Game.of_floats(bad, labels)
