@@ -49,7 +49,8 @@ def test_a_too_expensive_request_is_refused_once_and_leaves_both_replicas_free(r
         answered_s = time.monotonic() - started
         error = refused.value.error
         assert (error.code, error.path) == ("too_expensive", "$.params")
-        assert "3x3x3x3x3 game" in error.message and "limit of 50 ms" in error.message
+        # (the ego has 2 actions: its lane change left is blocked, see tests/world/test_budget.py)
+        assert "2x3x3x3x3 game" in error.message and "limit of 50 ms" in error.message
         assert answered_s < CLIENT_TIMEOUT_S / 2  # before the client would try elsewhere
         assert client.retries == 0
 
