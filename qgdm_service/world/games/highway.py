@@ -13,7 +13,7 @@ import numpy as np
 
 from ..frame import Frame
 from ..models.idm import follow_accel
-from ..models.kinematics import comes_beside
+from ..models.kinematics import comes_beside, out_of_reach, speed_span
 from ..models.mobil import moves_to
 from ..params import IdmParams, Params
 from ..schema import WorldState
@@ -79,12 +79,14 @@ def blocked(
     target = frame.lane[0] + lane_change.lane_shift
     beyond = target + lane_change.lane_shift
     x0, v0, length0 = frame.x[0], frame.speed[0], frame.length[0]
+    span = speed_span(v0, phases)
     for j, (x, v, length, lane) in enumerate(
         zip(frame.x, frame.speed, frame.length, frame.lane, strict=True)
     ):
         if (
             lane in (target, beyond)
-            and comes_beside(x - x0, v, v0, phases, 0.5 * (length + length0))
+            and not out_of_reach(x - x0, v, span, reach := 0.5 * (length + length0))
+            and comes_beside(x - x0, v, v0, phases, reach)
             and (lane == target or _enters(state, frame, j, target, params, idm))
         ):
             return True

@@ -3,6 +3,7 @@ meeting a vehicle beside it."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 from ..frame import Frame
@@ -53,6 +54,38 @@ def stopping_decel(frame: Frame, ahead: int | None, s0: float) -> float:
 def stopping_at(speed: float, distance: float) -> float:
     """Braking (m/s², at most MAX_BRAKE) that stops from ``speed`` within ``distance`` > 0."""
     return min(speed**2 / (2.0 * distance), MAX_BRAKE)
+
+
+ROUNDING_MARGIN = 1e-6
+"""m: what :func:`out_of_reach` adds to a reach, far above the rounding of its sums."""
+
+
+def speed_span(speed: float, phases: Sequence[tuple[float, float]]) -> tuple[float, float, float]:
+    """How long ``phases`` (``(duration, acceleration)`` each) last, and bounds on the slowest and
+    fastest speed they take a vehicle from ``speed`` through (floored at 0); a negative
+    duration gives an infinite length (no bound)."""
+    total = slowest = fastest = 0.0
+    for duration, a in phases:
+        if duration < 0.0:
+            return math.inf, 0.0, math.inf
+        total += duration
+        if a < 0.0:
+            slowest += a * duration
+        else:
+            fastest += a * duration
+    return total, max(speed + slowest, 0.0), speed + fastest
+
+
+def out_of_reach(
+    ahead: float, speed: float, span: tuple[float, float, float], reach: float
+) -> bool:
+    """Whether a vehicle ``ahead`` m in front of the ego (negative: behind), keeping ``speed``,
+    cannot come within ``reach`` of it nor pass it while the ego's speed stays within ``span``
+    (:func:`speed_span` of its phases): the distance moves by at most the largest relative
+    speed times the time. A cheap test before :func:`comes_beside`, which then says the same."""
+    total, slowest, fastest = span
+    moves = total * max(abs(speed - slowest), abs(speed - fastest))
+    return abs(ahead) - moves > reach + ROUNDING_MARGIN
 
 
 def comes_beside(
