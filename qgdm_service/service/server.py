@@ -10,6 +10,7 @@ closes.
 
 from __future__ import annotations
 
+import gc
 import json
 import logging
 import os
@@ -37,6 +38,9 @@ LATENCY_WINDOW = 10_000
 QUEUE_CAPACITY = 4096
 QUIET_S = 0.05
 JSON = zenoh.Encoding.APPLICATION_JSON
+GC_THRESHOLDS = (100_000, 50, 50)
+"""A replica's garbage-collector thresholds (Python's default: 700, 10, 10, which a batch of 50
+decisions passes several times over; replica CPU per decision about 0.9x with these)."""
 
 
 def new_replica_id() -> str:
@@ -250,6 +254,11 @@ def serve(
     session = open_session(config)
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
+        # What is alive once started (modules, tables, the session) stays so: kept out of the
+        # collector's passes, and those made rarer (a batch's games are short-lived and
+        # acyclic: the reference counts free them).
+        gc.freeze()
+        gc.set_threshold(*GC_THRESHOLDS)
         replica = Replica(session, replica_id, namespace)
         replica.start()
         mode = json.loads(config.get_json("mode"))
