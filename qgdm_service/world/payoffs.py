@@ -127,7 +127,9 @@ def _kept_many(
     shift: list[int] = []
     speed: list[float] = []
     moved: list[float] = []
-    per_row: list[tuple[float, float, float]] = []  # w_O, fixed objective (NaN: share), divisor
+    weight_o: list[float] = []
+    fixed: list[float] = []  # the objective where it is fixed, NaN where it is a share
+    divisor: list[float] = []
     per_game: list[tuple[float, ...]] = []
     counts: list[int] = []
     for (game, params), r in zip(items, predicted, strict=True):
@@ -137,16 +139,18 @@ def _kept_many(
         speed += r.mean_speed
         moved += r.progress
         w = params.weights
-        ego_w_o = w.objective * (1.0 + params.urgency_gain * game.urgency)
+        w_o = w.objective
+        ego_w_o = w_o * (1.0 + params.urgency_gain * game.urgency)
         lanes, apriori, entry = game.frame.lane, game.apriori_lanes, game.entry_distance
+        weight_o += [ego_w_o if i == 0 else w_o for i in r.owners]
         for i, action in zip(r.owners, actions, strict=True):
-            weight_o = ego_w_o if i == 0 else w.objective
             if i == 0 and entry is not None:  # roundabout ego: share of the way to its entry
-                per_row.append((weight_o, math.nan, max(entry, 1e-3)))
-            elif apriori[i] is None:
-                per_row.append((weight_o, 1.0, 1.0))
+                fixed.append(math.nan)
+                divisor.append(max(entry, 1e-3))
             else:
-                per_row.append((weight_o, float(lanes[i] + action.lane_shift == apriori[i]), 1.0))
+                lane = apriori[i]
+                fixed.append(1.0 if lane is None else float(lanes[i] + action.lane_shift == lane))
+                divisor.append(1.0)
         per_game.append(
             (params.comfort_accel, game.desired_speed, params.energy_power, w.comfort,
              w.efficiency, w.energy, w.comfort + w.efficiency + w.energy, w.safety)
@@ -154,19 +158,20 @@ def _kept_many(
         counts.append(len(actions))
     constants = np.repeat(np.array(per_game).T, counts, axis=1)
     comfort_accel, desired, energy_power, w_c, w_e, w_n, w_sum, w_s = constants
-    weight_o, fixed, divisor = np.array(per_row).T
-    accel, speeds = np.array(own_accel), np.array(speed)
+    accel, lateral, speeds, progress, weight_row, fixed_row, divisor_row = np.array(
+        [own_accel, shift, speed, moved, weight_o, fixed, divisor]
+    )
     long_share = 1.0 - LATERAL_COMFORT_SHARE
     comfort = (
         1.0
         - long_share * np.minimum(np.abs(accel) / comfort_accel, 1.0)
-        - LATERAL_COMFORT_SHARE * np.minimum(np.abs(np.array(shift)), 1)
+        - LATERAL_COMFORT_SHARE * np.minimum(np.abs(lateral), 1.0)
     )
     efficiency = 1.0 - np.minimum(np.abs(speeds - desired) / desired, 1.0)
     energy = 1.0 - np.minimum(np.maximum(accel, 0.0) * speeds / energy_power, 1.0)
-    share = np.minimum(np.array(moved) / divisor, 1.0)
-    objective = np.where(np.isnan(fixed), share, fixed)
-    value = (w_c * comfort + w_e * efficiency + w_n * energy + weight_o * objective) / (
-        w_sum + weight_o
+    share = np.minimum(progress / divisor_row, 1.0)
+    objective = np.where(np.isnan(fixed_row), share, fixed_row)
+    value = (w_c * comfort + w_e * efficiency + w_n * energy + weight_row * objective) / (
+        w_sum + weight_row
     )
     return w_s + (1.0 - w_s) * value

@@ -36,8 +36,8 @@ def build_game(state: WorldState, params: Params, keep_speed: bool = False) -> S
     elif cap == 0:
         chosen = []
     players = {ego, *chosen}
-    order = [ego, *chosen, *(i for i in placed.nearby if i not in players)]
-    ids = tuple(vehicles[i].id for i in order)
+    order = [ego, *chosen, *[i for i in placed.nearby if i not in players]]
+    ids = tuple([vehicles[i].id for i in order])
     sources = (placed.x, placed.y, columns.speed, columns.length, columns.width, columns.lane)
     table = [[column[i] for i in order] for column in sources]
     for obstacle_id, row in placed.obstacles:
@@ -49,7 +49,7 @@ def build_game(state: WorldState, params: Params, keep_speed: bool = False) -> S
     ego_actions = scenario.ego_actions(state, params, frame, idm, placed)
     idle = scenario.iv_idle or keep_speed
     actions = (ego_actions,) + (iv_actions(params.accel, params.decel, idle),) * len(chosen)
-    lanes = (scenario.ego_apriori(params), *(vehicles[i].lane for i in chosen))
+    lanes = (scenario.ego_apriori(params), *[vehicles[i].lane for i in chosen])
     return ScenarioGame(
         state.scenario,
         ids[: 1 + len(chosen)],
