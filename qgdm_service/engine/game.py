@@ -79,11 +79,12 @@ class Game:
         """A game from a float array already shaped ``(n, k_0, ..., k_{n-1})`` and one label
         tuple per player to match, as a caller that builds both itself holds them (``decide``):
         only finiteness is checked, the rest holds by construction. The array is made
-        read-only, not copied."""
-        if not np.isfinite(payoffs).all():
+        read-only, copied only if it is not C-contiguous (as :meth:`create` leaves it)."""
+        u = np.ascontiguousarray(payoffs)
+        if not np.isfinite(u).all():
             raise GameError("payoffs: contains NaN or infinity")
-        payoffs.setflags(write=False)
-        return cls(payoffs, actions)
+        u.setflags(write=False)
+        return cls(u, actions)
 
     @property
     def n_players(self) -> int:

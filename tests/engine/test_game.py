@@ -111,11 +111,13 @@ def test_game_error_is_a_value_error() -> None:
     assert issubclass(GameError, ValueError)
 
 
-def test_of_floats_keeps_the_array_read_only_and_refuses_non_finite_payoffs() -> None:
+def test_of_floats_keeps_a_contiguous_array_read_only_and_refuses_non_finite_payoffs() -> None:
     payoffs = np.arange(8, dtype=float).reshape(2, 2, 2) / 8
     labels = (("Merge", "Decelerate"), ("Accelerate", "Decelerate"))
     game = Game.of_floats(payoffs, labels)
     assert game.payoffs is payoffs and game.actions == labels
+    view = np.arange(8, dtype=float).reshape(4, 2).T.reshape(2, 2, 2)  # not C-contiguous
+    assert Game.of_floats(view, labels).payoffs.flags["C_CONTIGUOUS"]
     assert game.shape == Game.create(payoffs, labels).shape == (2, 2)
     with pytest.raises(ValueError):
         game.payoffs[0, 0, 0] = 1.0
