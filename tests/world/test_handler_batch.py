@@ -117,13 +117,13 @@ def test_a_world_state_is_not_a_batch_and_still_decides_alone():
 
 
 def test_the_states_of_a_batch_share_one_time_budget():
-    """These states each search for 50-100 ms (an 8-state batch would hold the replica for
-    0.4-0.8 s with a budget per state); the batch's one 200 ms budget refuses the rest once spent
-    (how many fit before it is spent depends on the machine's speed)."""
+    """These states each search for about 40 ms on a quiet machine (an 8-state batch would hold
+    the replica for 0.3 s with a budget per state); the batch's one 200 ms budget refuses the
+    rest once spent (how many fit before it is spent depends on the machine's speed)."""
     tree = json.loads((EXAMPLES / "highway.json").read_bytes())
-    tree |= {"method": "cg-qre", "params": {"players": 4, "horizon": 10}}
+    tree |= {"method": "cg-qre", "params": {"players": 3, "horizon": 10}}
     # v07 10 m further back, so that it does not block the ego's lane change left (it would
-    # come beside the ego braking behind v08): a 3x3x3x3x3 game.
+    # come beside the ego braking behind v08): a 3x3x3x3 game.
     for vehicle in tree["vehicles"]:
         if vehicle["id"] == "v07":
             vehicle["s"] -= 10.0
