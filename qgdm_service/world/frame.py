@@ -10,13 +10,12 @@ less in plain loops than in numpy calls) and one numpy array for the payoffs' ve
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
+import msgspec
 import numpy as np
 
 
-@dataclass(frozen=True, slots=True, eq=False)
-class Frame:
+class Frame(msgspec.Struct, frozen=True, eq=False):
     """The vehicles that matter, players first (frame index 0 is the ego)."""
 
     ids: tuple[str, ...]

@@ -13,6 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
 
+import msgspec
+
 from ..frame import Frame, path_leader
 from ..models.kinematics import stopping_at, stopping_decel
 from ..params import IdmParams, Params
@@ -29,8 +31,7 @@ LABELS = {
 """The QGDM paper's action label of each maneuver."""
 
 
-@dataclass(frozen=True, slots=True)
-class Action:
+class Action(msgspec.Struct, frozen=True):
     """One action of a player: its label, the maneuver it maps to, how it moves."""
 
     label: str
@@ -51,8 +52,7 @@ def action(
     return Action(LABELS[maneuver], maneuver, accel, lane_shift, entry_accel)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
-class ScenarioGame:
+class ScenarioGame(msgspec.Struct, frozen=True, eq=False):
     """A scenario's game before payoffs: players (ego first), their actions, the frame."""
 
     scenario: str
@@ -69,18 +69,15 @@ class ScenarioGame:
     """True if IVs were given an extra 'keep speed' action (COR-MP's assumption), last."""
     lane_count: int
     """Lanes of the main road (the lanes a lane change may reach are 0 .. lane_count - 1)."""
-
-    @property
-    def labels(self) -> tuple[tuple[str, ...], ...]:
-        return tuple(tuple(a.label for a in player) for player in self.actions)
+    labels: tuple[tuple[str, ...], ...]
+    """Each player's action labels (as ``actions``), the engine's game labels."""
 
     @property
     def shape(self) -> tuple[int, ...]:
         return tuple(len(player) for player in self.actions)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
-class Columns:
+class Columns(msgspec.Struct, frozen=True, eq=False):
     """The world state's vehicles as Python-float columns (plain loops beat numpy here)."""
 
     s: tuple[float, ...]

@@ -48,7 +48,10 @@ def build_game(state: WorldState, params: Params, keep_speed: bool = False) -> S
     idm = resolved_idm(params, desired)
     ego_actions = scenario.ego_actions(state, params, frame, idm, placed)
     idle = scenario.iv_idle or keep_speed
-    actions = (ego_actions,) + (iv_actions(params.accel, params.decel, idle),) * len(chosen)
+    iv = iv_actions(params.accel, params.decel, idle)
+    actions = (ego_actions,) + (iv,) * len(chosen)
+    iv_labels = tuple([a.label for a in iv])
+    labels = (tuple([a.label for a in ego_actions]),) + (iv_labels,) * len(chosen)
     lanes = (scenario.ego_apriori(params), *[vehicles[i].lane for i in chosen])
     return ScenarioGame(
         state.scenario,
@@ -61,4 +64,5 @@ def build_game(state: WorldState, params: Params, keep_speed: bool = False) -> S
         placed.entry,
         keep_speed and not scenario.iv_idle,
         state.road.lane_count,
+        labels,
     )
