@@ -13,6 +13,7 @@ counts, only what it says about the others; an ego action without mass (marginal
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from operator import mul
@@ -20,7 +21,7 @@ from operator import mul
 import numpy as np
 
 from .budget import UNLIMITED, Budget
-from .equilibria import pure_nash, strictly_dominant
+from .equilibria import dominant_row, pure_nash, pure_nash_on_lists, strictly_dominant
 from .game import SMALL_GAME, Game, GameError
 from .quantum import CircuitSpec
 from .sources import QUANTUM_METHODS, circuit_spec, probabilities, source
@@ -65,10 +66,14 @@ class Decision:
         }
 
 
-def _choose(payoffs: np.ndarray, p: np.ndarray) -> tuple[int, np.ndarray]:
-    """Step 3: the ego action of largest ``EU`` and ``EU`` per ego action, under the joint ``p``."""
+def _choose(
+    payoffs: np.ndarray, p: np.ndarray, rows: list[list[float]] | None
+) -> tuple[int, np.ndarray]:
+    """Step 3: the ego action of largest ``EU`` and ``EU`` per ego action, under the joint ``p``;
+    ``rows[a]``: the ego's payoffs for action ``a`` (None: taken from ``payoffs``)."""
     k0 = payoffs.shape[1]
-    rows = payoffs[0].reshape(k0, -1).tolist()  # rows[a]: the ego's payoffs for action a
+    if rows is None:
+        rows = payoffs[0].reshape(k0, -1).tolist()
     if k0 * len(rows[0]) <= SMALL_GAME:
         eu = [
             sum(map(mul, pr, ur)) for pr, ur in zip(p.reshape(k0, -1).tolist(), rows, strict=True)
@@ -130,8 +135,14 @@ def solve(
         spec.check_shape(shape)
     u = game.payoffs
     labels = game.actions[0]
-    dominant = strictly_dominant(u, 0)
-    pure_ne = pure_nash(u)
+    rows: list[list[float]] | None = None
+    if math.prod(shape) <= SMALL_GAME:  # steps 1 to 3 on one list of the payoffs
+        flat = u.reshape(u.shape[0], -1).tolist()
+        ego, width = flat[0], len(flat[0]) // shape[0]
+        rows = [ego[start : start + width] for start in range(0, len(ego), width)]
+        dominant, pure_ne = dominant_row(rows), pure_nash_on_lists(flat, shape)
+    else:
+        dominant, pure_ne = strictly_dominant(u, 0), pure_nash(u)
     if dominant is not None:
         return Decision(
             dominant, labels[dominant], "dominant", method, dominant, pure_ne, None, None, 0.0
@@ -140,7 +151,7 @@ def solve(
         a = pure_ne[0][0]
         return Decision(a, labels[a], "unique_pure_ne", method, None, pure_ne, None, None, 0.0)
     p, leakage = probabilities(method, u, pure_ne, spec, budget)
-    a, values = _choose(u, p if eu == "joint" else conditional(p))
+    a, values = _choose(u, p if eu == "joint" else conditional(p), rows)
     if plays is not None:
         a = plays
     return Decision(a, labels[a], "expected_utility", method, None, pure_ne, p, values, leakage)

@@ -32,16 +32,18 @@ from .closed_forms import SHAPES as CLOSED_FORM_SHAPES
 from .closed_forms import binary_equilibria
 from .common import MixedEquilibrium, profiles, regret
 from .cost import mixed_nash_cost_ms
-from .pure import pure_nash, strictly_dominant
+from .pure import dominant_row, pure_nash, pure_nash_on_lists, strictly_dominant
 from .recursion import larger_game_equilibria
 from .support import two_player_equilibria
 
 __all__ = [
     "MixedEquilibrium",
     "cg_ms_joint",
+    "dominant_row",
     "mixed_nash",
     "mixed_nash_cost_ms",
     "pure_nash",
+    "pure_nash_on_lists",
     "regret",
     "select_cg_ms",
     "strictly_dominant",

@@ -22,7 +22,14 @@ def strictly_dominant(payoffs: np.ndarray, player: int = 0) -> int | None:
     k = u.shape[0]
     if k == 1:
         return 0
-    rows = u.reshape(k, -1).tolist()  # rows[a]: the payoffs of action a, one per profile
+    return dominant_row(u.reshape(k, -1).tolist())
+
+
+def dominant_row(rows: list[list[float]]) -> int | None:
+    """:func:`strictly_dominant` of a player whose payoffs a solver already holds as Python
+    lists, ``rows[a]``: the payoffs of its action ``a``, one per profile of the others."""
+    if len(rows) == 1:
+        return 0
     # A dominant action has the strictly largest worst case; check only that candidate.
     mins = list(map(min, rows))
     best = mins.index(max(mins))
