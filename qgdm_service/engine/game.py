@@ -6,6 +6,7 @@ joint profile ``(a_0, ..., a_{n-1})``; the array has shape ``(n, k_0, ..., k_{n-
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -81,7 +82,12 @@ class Game:
         only finiteness is checked, the rest holds by construction. The array is made
         read-only, copied only if it is not C-contiguous (as :meth:`create` leaves it)."""
         u = np.ascontiguousarray(payoffs)
-        if not np.isfinite(u).all():
+        # A small array is checked faster on Python floats than by numpy's isfinite + all.
+        if not (
+            all(map(math.isfinite, u.ravel().tolist()))
+            if u.size <= SMALL_GAME
+            else np.isfinite(u).all()
+        ):
             raise GameError("payoffs: contains NaN or infinity")
         u.setflags(write=False)
         return cls(u, actions)

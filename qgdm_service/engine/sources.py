@@ -137,9 +137,16 @@ def _circuit_of(method: str) -> Joint:
         payoffs: np.ndarray, _ne: Profiles, spec: CircuitSpec | None, _budget: Budget
     ) -> Distribution:
         shape = payoffs.shape[1:]
-        return distribution(shape, preset(method, shape) if spec is None else spec)
+        return preset_distribution(method, shape) if spec is None else distribution(shape, spec)
 
     return joint
+
+
+@lru_cache(maxsize=256)
+def preset_distribution(method: str, shape: tuple[int, ...]) -> Distribution:
+    """:func:`~.quantum.distribution` of ``method``'s preset circuit for ``shape``, cached by
+    name and shape (hashing the circuit itself, on every decision, costs more)."""
+    return distribution(shape, preset(method, shape))
 
 
 def _cg_ms(payoffs: np.ndarray, _ne: Profiles, _spec: None, budget: Budget) -> Distribution:
