@@ -52,16 +52,34 @@ class Frame(msgspec.Struct, frozen=True, eq=False):
         so ring vehicles whose rear has passed that point are on it too. Ties: the first in
         frame order.
         """
-        here, length = self.x[index], self.length
-        best, nearest = (math.inf if ahead else -math.inf), None
-        # Nearer than the best so far first: most vehicles fail that test.
-        for j, (xj, lane_j) in enumerate(zip(self.x, self.lane, strict=True)):
-            if (
-                (here < xj < best if ahead else best < xj <= here)
-                and j != index
-                and (lane_j == lane or (joins_ring and lane_j == 0 and xj - 0.5 * length[j] >= 0.0))
-            ):
-                best, nearest = xj, j
+        x, lanes, length = self.x, self.lane, self.length
+        here, nearest = x[index], None
+        # One loop per direction, nearer than the best so far tested first: most vehicles fail
+        # that test (half the time of one loop choosing the test per vehicle).
+        if ahead:
+            best = math.inf
+            for j, xj in enumerate(x):
+                if (
+                    here < xj < best
+                    and j != index
+                    and (
+                        lanes[j] == lane
+                        or (joins_ring and lanes[j] == 0 and xj - 0.5 * length[j] >= 0.0)
+                    )
+                ):
+                    best, nearest = xj, j
+        else:
+            best = -math.inf
+            for j, xj in enumerate(x):
+                if (
+                    best < xj <= here
+                    and j != index
+                    and (
+                        lanes[j] == lane
+                        or (joins_ring and lanes[j] == 0 and xj - 0.5 * length[j] >= 0.0)
+                    )
+                ):
+                    best, nearest = xj, j
         return nearest
 
 
