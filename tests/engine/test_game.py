@@ -125,3 +125,17 @@ def test_of_floats_keeps_a_contiguous_array_read_only_and_refuses_non_finite_pay
     bad[1, 0, 1] = math.nan
     with pytest.raises(GameError, match="payoffs: contains NaN or infinity"):
         Game.of_floats(bad, labels)
+    bad[1, 0, 1] = -math.inf
+    with pytest.raises(GameError, match="payoffs: contains NaN or infinity"):
+        Game.of_floats(bad, labels)
+
+
+def test_of_floats_refuses_non_finite_payoffs_of_a_large_game_too() -> None:
+    """A game above SMALL_GAME entries is checked by numpy, not on Python floats."""
+    large = np.zeros((2, 8, 9))
+    labels = (tuple(f"a{j}" for j in range(8)), tuple(f"b{j}" for j in range(9)))
+    assert Game.of_floats(large, labels).shape == (8, 9)
+    large = large.copy()
+    large[1, 7, 8] = math.inf
+    with pytest.raises(GameError, match="payoffs: contains NaN or infinity"):
+        Game.of_floats(large, labels)
