@@ -33,9 +33,10 @@ class Frame(msgspec.Struct, frozen=True, eq=False):
     """Lane index per vehicle (as floats)."""
 
     @classmethod
-    def of(cls, ids: tuple[str, ...], table: list[list[float]], lane_width: float) -> Frame:
-        """The frame of ``table``: the six columns ``x, y, speed, length, width, lane``."""
-        columns = np.array(table)
+    def of(cls, ids: tuple[str, ...], rows: list[tuple[float, ...]], lane_width: float) -> Frame:
+        """The frame of ``rows``: one ``x, y, speed, length, width, lane`` per vehicle of ``ids``
+        (one comprehension over the vehicles costs less than six over the columns)."""
+        columns = np.array(rows).T.copy()
         return cls(ids, lane_width, columns, *columns.tolist())
 
     def gap(self, behind: int, ahead: int) -> float:

@@ -7,8 +7,7 @@ from qgdm_service.world.frame import Frame, path_leader
 
 def frame(*rows: tuple[float, float]) -> Frame:
     """A frame of vehicles given as ``(x, lane)``, 4 m long, ego first."""
-    table = [[x for x, _ in rows], [0.0] * len(rows), [10.0] * len(rows), [4.0] * len(rows),
-             [2.0] * len(rows), [lane for _, lane in rows]]  # fmt: skip
+    table = [(x, 0.0, 10.0, 4.0, 2.0, lane) for x, lane in rows]
     return Frame.of(tuple(f"v{i}" for i in range(len(rows))), table, 4.0)
 
 

@@ -38,13 +38,13 @@ def build_game(state: WorldState, params: Params, keep_speed: bool = False) -> S
     players = {ego, *chosen}
     order = [ego, *chosen, *[i for i in placed.nearby if i not in players]]
     ids = tuple([vehicles[i].id for i in order])
-    sources = (placed.x, placed.y, columns.speed, columns.length, columns.width, columns.lane)
-    table = [[column[i] for i in order] for column in sources]
+    x, y, speed, length, width = placed.x, placed.y, columns.speed, columns.length, columns.width
+    lane = columns.lane
+    rows = [(x[i], y[i], speed[i], length[i], width[i], lane[i]) for i in order]
     for obstacle_id, row in placed.obstacles:
         ids = (*ids, obstacle_id)
-        for column, value in zip(table, row, strict=True):
-            column.append(value)
-    frame = Frame.of(ids, table, state.road.lane_width)
+        rows.append(row)
+    frame = Frame.of(ids, rows, state.road.lane_width)
     idm = resolved_idm(params, desired)
     ego_actions = scenario.ego_actions(state, params, frame, idm, placed)
     idle = scenario.iv_idle or keep_speed
