@@ -87,28 +87,21 @@ class Params(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     eu: Literal["joint", "conditional"] = "joint"
     """Step 3's expected utility under the joint ``p`` (the paper) or ``p(a_-0 | a)``."""
 
-    @property
-    def lane_change_duration(self) -> float:
-        """How long a lane change moves sideways, s: the profile's last time, if one is given."""
-        profile = self.lane_change_profile
-        return self.lane_change_time if profile is None else profile[-1][0]
-
-    @property
-    def lane_change_half_way(self) -> float:
-        """When a lane change is half across (the vehicle is then in its new lane), s."""
-        profile = self.lane_change_profile
-        return 0.5 * self.lane_change_time if profile is None else half_way(profile)
-
 
 DEFAULT_PARAMS = Params()
 
 
-def half_way(profile: tuple[tuple[float, float], ...]) -> float:
-    """When a lateral profile reaches half the lane."""
+def lane_change_phases(
+    lane_change_time: float, profile: tuple[tuple[float, float], ...] | None
+) -> tuple[float, float]:
+    """When a lane change is half across and when it ends, s: from the lateral ``profile`` if
+    one is given, else a linear move over ``lane_change_time``."""
+    if profile is None:
+        return 0.5 * lane_change_time, lane_change_time
     for (t0, s0), (t1, s1) in itertools.pairwise(profile):
         if s1 >= 0.5:
-            return t0 + (t1 - t0) * (0.5 - s0) / (s1 - s0)
-    return profile[-1][0]  # unreachable: a valid profile ends at share 1
+            return t0 + (t1 - t0) * (0.5 - s0) / (s1 - s0), profile[-1][0]
+    return profile[-1][0], profile[-1][0]  # unreachable: a valid profile ends at share 1
 
 
 _BLOCKS: dict[str, type[msgspec.Struct]] = {"$": Params, "$.weights": Weights, "$.idm": IdmParams}

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .games.base import ScenarioGame
-from .params import Params, half_way
+from .params import Params, lane_change_phases
 from .passes import Pass
 
 
@@ -44,11 +44,10 @@ def _times(
     t = np.linspace(0.0, horizon, steps + 1)
     if profile is None:
         share = np.minimum(t / lane_change_time, 1.0)
-        switch, end = 0.5 * lane_change_time, lane_change_time
     else:
         at, done = np.array(profile).T
         share = np.interp(t, at, done)
-        switch, end = half_way(profile), profile[-1][0]
+    switch, end = lane_change_phases(lane_change_time, profile)
     times = tuple(
         a[:, None] for a in (t, share, np.minimum(t, switch), np.maximum(t - switch, 0.0))
     )

@@ -15,7 +15,7 @@ from ..frame import Frame
 from ..models.idm import follow_accel
 from ..models.kinematics import comes_beside, out_of_reach, speed_span
 from ..models.mobil import moves_to
-from ..params import IdmParams, Params
+from ..params import IdmParams, Params, lane_change_phases
 from ..schema import WorldState
 from .base import Action, Columns, Placement, Scenario, action, lane_frame
 
@@ -71,11 +71,8 @@ def blocked(
     beyond counts because a simulator's own lane-change rule (MOBIL) looks for the ego in the
     ego's old lane, where it still is until it is half across.
     """
-    switch = params.lane_change_half_way
-    phases = (
-        (switch, lane_change.entry_accel),
-        (params.lane_change_duration - switch, lane_change.accel),
-    )
+    switch, end = lane_change_phases(params.lane_change_time, params.lane_change_profile)
+    phases = ((switch, lane_change.entry_accel), (end - switch, lane_change.accel))
     target = frame.lane[0] + lane_change.lane_shift
     beyond = target + lane_change.lane_shift
     x0, v0, length0 = frame.x[0], frame.speed[0], frame.length[0]
