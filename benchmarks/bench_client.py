@@ -4,8 +4,12 @@ over Zenoh, and with one against two worker processes.
 Part 1, per scenario (method qgdm-g, one process, seeds 0..N-1): the same episodes are played
 with the in-process client and with a :class:`QGDMClient` talking to a ``qgdm serve`` replica
 started for the benchmark (:class:`EmbeddedService`, loopback), in alternating rounds (ABBA) so
-that load drifts hit both paths alike. Reported: episodes/s of each path, the share of wall time
-spent waiting for decisions, and the service's extra wall time. Target: the service path costs
+that load drifts hit both paths alike, and a third way as the yardstick of the wire: each world
+state echoed once by a raw Zenoh queryable in its own process, then decided in-process
+(:class:`~benchmarks._wire.WireThenLocal`: what the service path would cost if the service added
+nothing to the transport). Reported: episodes/s of each path, the share of wall time spent
+waiting for decisions, the service's and the wire's wall time over in-process (``wall x``,
+``wire x``) and the service's over the wire's (``svc/wire``). Target: the service path costs
 <= 10 % more wall time than in-process, per scenario. Part 2: the merge and roundabout episodes
 on a pool of one and then two spawned worker processes (in-process decisions; the pool is warmed
 up first, so process start and imports are not timed; two alternating rounds), with the CPU
@@ -25,6 +29,7 @@ from collections.abc import Callable, Sequence
 from importlib.metadata import version
 from pathlib import Path
 
+from benchmarks._wire import WireThenLocal
 from qgdm_bench.highway.episode import RunSettings, make_player, run_episode
 from qgdm_bench.highway.scenarios import SCENARIOS, make_scenario
 from qgdm_service.evaluation.metrics import EpisodeRecord
@@ -77,24 +82,27 @@ def _play(scenario: str, decide: Callable, episodes: int, env) -> tuple[list, fl
 
 def compare_paths(
     scenarios: Sequence[str], episodes: int, highway_episodes: int, rounds: int
-) -> list[tuple[str, PathTotals, PathTotals]]:
-    """Per scenario: totals of the in-process and the service path over ``rounds`` rounds."""
+) -> list[tuple[str, PathTotals, PathTotals, PathTotals]]:
+    """Per scenario: totals of the in-process, the service and the wire path over ``rounds``
+    rounds (in turn, the order reversed every other round)."""
     results = []
-    with EmbeddedService(replica_id="bench-client") as service, InProcessClient() as local:
-        remote = QGDMClient([service.endpoint], timeout=2.0, namespace=service.namespace)
-        with remote:
-            paths = {"local": local.decide, "service": remote.decide}
-            for scenario in scenarios:
-                env = make_scenario(scenario)
-                count = highway_episodes if scenario == "highway" else episodes
-                _play(scenario, local.decide, 1, env)  # warm caches (circuits, env) first
-                _play(scenario, remote.decide, 1, env)
-                totals = {"local": PathTotals(), "service": PathTotals()}
-                for k in range(rounds):
-                    order = ("local", "service") if k % 2 == 0 else ("service", "local")
-                    for name in order:
-                        totals[name].add(*_play(scenario, paths[name], count, env))
-                results.append((scenario, totals["local"], totals["service"]))
+    with (
+        EmbeddedService(replica_id="bench-client") as service,
+        InProcessClient() as local,
+        WireThenLocal() as wire,
+        QGDMClient([service.endpoint], timeout=2.0, namespace=service.namespace) as remote,
+    ):
+        paths = {"local": local.decide, "service": remote.decide, "wire": wire.decide}
+        for scenario in scenarios:
+            env = make_scenario(scenario)
+            count = highway_episodes if scenario == "highway" else episodes
+            for decide in paths.values():  # warm caches (circuits, env) first
+                _play(scenario, decide, 1, env)
+            totals = {name: PathTotals() for name in paths}
+            for k in range(rounds):
+                for name in list(paths) if k % 2 == 0 else list(paths)[::-1]:
+                    totals[name].add(*_play(scenario, paths[name], count, env))
+            results.append((scenario, totals["local"], totals["service"], totals["wire"]))
     return results
 
 
@@ -172,20 +180,22 @@ def main(argv: list[str]) -> int:
           f"2 workers >= {SCALE_TARGET}x the episodes/s of 1")  # fmt: skip
     print(
         f"{'scenario':<14} {'N':>3} {'local ep/s':>10} {'zenoh ep/s':>10} {'local wait':>10} "
-        f"{'zenoh wait':>10} {'ms/dec l':>8} {'ms/dec z':>8} {'wall x':>7} {'same':>5}  result"
+        f"{'zenoh wait':>10} {'ms/dec l':>8} {'ms/dec z':>8} {'wall x':>7} {'wire x':>7} "
+        f"{'svc/wire':>8} {'same':>5}  result"
     )
     missed = 0
-    for scenario, local, remote in compare_paths(
+    for scenario, local, remote, wire in compare_paths(
         args.scenario or tuple(SCENARIOS), args.episodes, args.highway_episodes, args.rounds
     ):
         ratio = remote.wall / local.wall
         ok = ratio <= 1 + SERVICE_OVERHEAD and remote.fallbacks == 0
         missed += not ok
-        same = "yes" if local.rows == remote.rows else "NO"
+        same = "yes" if local.rows == remote.rows == wire.rows else "NO"
         print(f"{scenario:<14} {local.episodes:>3} {local.rate:>10.2f} {remote.rate:>10.2f} "
               f"{local.waiting / local.wall:>10.1%} {remote.waiting / remote.wall:>10.1%} "
               f"{1e3 * local.waiting / local.decisions:>8.2f} "
-              f"{1e3 * remote.waiting / remote.decisions:>8.2f} {ratio:>7.3f} {same:>5}  "
+              f"{1e3 * remote.waiting / remote.decisions:>8.2f} {ratio:>7.3f} "
+              f"{wire.wall / local.wall:>7.3f} {remote.wall / wire.wall:>8.3f} {same:>5}  "
               f"{_verdict(ok)}")  # fmt: skip
     tasks = [Task(s, METHOD, e) for s in POOL_SCENARIOS for e in range(args.pool_episodes)]
     (one, one_cores), (two, two_cores) = pool_rates(tasks, rounds=2)

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import select
 import subprocess
 import sys
 import threading
@@ -32,6 +31,7 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
+from benchmarks._wire import ECHO_KEY, start_echo, start_ready
 from qgdm_service.service import InProcessClient, QGDMClient
 from qgdm_service.service.embedded import free_loopback_port
 from qgdm_service.service.transport import build_config, open_session
@@ -40,7 +40,6 @@ from qgdm_service.world.handler import handle
 ROOT = Path(__file__).resolve().parent.parent
 PAYLOAD = (ROOT / "examples" / "world" / "merge-2p.json").read_bytes()
 NAMESPACE = "qgdm-bench"
-ECHO_KEY = f"{NAMESPACE}/echo"
 P50_ECHOES, P99_ECHOES = 1.3, 4.0
 """A decision may cost its in-process time plus this many echo round trips (p50, p99)."""
 BATCH_RATIO = 1.25
@@ -52,34 +51,10 @@ SCALE_RATIO = 1.6
 TARGET_RSS_MB = 200.0
 OVERSIZED_GROWTH_MB = 32.0
 OVERSIZED_STALL_S = 0.1
-READY_TIMEOUT_S = 20.0
-
-
-def serve_echo(listen: str) -> None:
-    """The raw echo: one queryable, replies with the query's payload (run in its own process)."""
-    session = open_session(build_config(listen=[listen]))
-    queryable = session.declare_queryable(ECHO_KEY, zenoh.handlers.FifoChannel(4096), complete=True)
-    print("echo: ready", flush=True)
-    for query in queryable.handler:
-        with query:
-            query.reply(ECHO_KEY, query.payload.to_bytes() if query.payload else b"")
 
 
 def _free_endpoint() -> str:
     return f"tcp/127.0.0.1:{free_loopback_port()}"
-
-
-def _start(command: list[str], processes: list[subprocess.Popen]) -> subprocess.Popen:
-    """Start a server process and wait for its ready line on stdout."""
-    process = subprocess.Popen(
-        command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=ROOT, text=True
-    )
-    processes.append(process)
-    deadline = time.monotonic() + READY_TIMEOUT_S
-    while time.monotonic() < deadline and process.poll() is None:
-        if select.select([process.stdout], [], [], 0.1)[0] and "ready" in process.stdout.readline():
-            return process
-    raise RuntimeError(f"not ready within {READY_TIMEOUT_S:g} s: {' '.join(command)}")
 
 
 def _replica(replica_id: str, listen: str, connect: list[str], processes) -> subprocess.Popen:
@@ -87,7 +62,7 @@ def _replica(replica_id: str, listen: str, connect: list[str], processes) -> sub
     command += ["--replica-id", replica_id, "--namespace", NAMESPACE, "--log-level", "warning"]
     for endpoint in connect:
         command += ["--connect", endpoint]
-    return _start(command, processes)
+    return start_ready(command, processes)
 
 
 def _rss_mb(pid: int) -> float:
@@ -242,8 +217,7 @@ def main(argv: list[str]) -> int:
     local = InProcessClient()
     batch = [PAYLOAD] * args.batch
     try:
-        code = f"from benchmarks.service import serve_echo; serve_echo({echo_at!r})"
-        _start([sys.executable, "-c", code], processes)
+        start_echo(echo_at, processes)
         replica_a = _replica("A", a_at, [], processes)
         raw = open_session(build_config(connect=[echo_at], default_listen=[]))
         client = QGDMClient([a_at, b_at], timeout=2.0, namespace=NAMESPACE)
