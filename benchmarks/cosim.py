@@ -6,7 +6,11 @@ through a ``qgdm serve`` replica on loopback (``zenoh``: an embedded replica sta
 benchmark) and through the in-process client (``local``), same seed, so the runs differ only
 in where decisions are computed; the run of median decision time is shown. Targets:
 >= 50x real time with 10 egos deciding over Zenoh; with 50 egos, the decisions over Zenoh take
-<= 1.25x the in-process run's (``decide_many`` sends each step as one batch message).
+<= 1.25x the in-process run's (``decide_many`` sends each step as one batch message). The
+50-egos rows also run a third way, the yardstick of the wire (``wire``: each step's batch message
+echoed by a raw Zenoh queryable in its own process, then decided in-process, see
+:class:`~benchmarks._wire.WireThenLocal`): what the Zenoh path would cost if the service added
+nothing to the transport.
 ``decide s``: wall time inside ``decide_many``; ``dec/s``: decisions per wall second of the
 whole run (few egos are under control at once: each only while it merges / enters).
 ``--check`` exits 1 if a row misses its target.
@@ -18,6 +22,7 @@ import argparse
 import os
 import platform
 
+from benchmarks._wire import WireThenLocal
 from qgdm_cosim.run import RunSettings, simulate
 from qgdm_networks import NETWORK_NAMES
 from qgdm_service.service.client import InProcessClient, QGDMClient
@@ -74,10 +79,12 @@ def main(argv: list[str]) -> int:
         EmbeddedService() as service,
         QGDMClient([service.endpoint], timeout=2.0, namespace=service.namespace) as remote,
         InProcessClient() as local,
+        WireThenLocal() as wire,
     ):
         for network in args.network or NETWORK_NAMES:
             for egos in args.egos or (0, 1, 10, 50):
-                paths = (("zenoh", remote), ("local", local))[: 2 if egos else 1]
+                paths = (("zenoh", remote), ("local", local), ("wire", wire))
+                paths = paths[: 3 if egos == BATCH_EGOS else 2 if egos else 1]
                 runs: dict[str, list[dict]] = {via: [] for via, _client in paths}
                 for k in range(args.rounds if egos else 1):
                     for via, client in paths if k % 2 == 0 else paths[::-1]:
@@ -99,6 +106,12 @@ def main(argv: list[str]) -> int:
                         ok = ratio <= BATCH_RATIO
                         missed += not ok
                         verdict = f"zenoh/local {ratio:.2f}x {'PASS' if ok else 'MISS'}"
+                    if via == "wire":
+                        wire_s = max(row["decision_wall_s"], 1e-9)
+                        local_s = max(shown["local"]["decision_wall_s"], 1e-9)
+                        zenoh_s = shown["zenoh"]["decision_wall_s"]
+                        verdict = f"wire/local {wire_s / local_s:.2f}x, "
+                        verdict += f"zenoh/wire {zenoh_s / wire_s:.2f}x"
                     print(f"{network:<11} {egos:>4} {via if egos else '-':>5} "
                           f"{row['simulated_s']:>7.0f} {row['wall_s']:>7.2f} {factor:>7.0f} "
                           f"{row['decision_wall_s']:>8.2f} {row['decisions']:>9} "
