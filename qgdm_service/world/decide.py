@@ -35,6 +35,7 @@ from .games.registry import build_game
 from .methods import BASELINE_STEP, QUANTUM_METHODS, Method, lookup
 from .params import Params, parse_params
 from .payoffs import payoff_array, payoff_arrays
+from .prediction import load_compiled
 from .schema import DecisionMsg, GameInfo, WorldState
 
 FALLBACK_STEP = "fallback"
@@ -56,9 +57,12 @@ def request_budget() -> Budget:
 def decide(state: WorldState, budget: Budget | None = None) -> DecisionMsg:
     """Decide the ego's maneuver for ``state`` with ``state.method`` (WorldError if invalid),
     within ``budget`` (default: a :func:`request_budget` of its own)."""
+    loading = load_compiled()  # once per process: no request's own time or budget
     start = perf_counter_ns()
     if budget is None:
         budget = request_budget()
+    else:
+        budget.exclude(loading)
     staged = _stage(state, start)
     start = perf_counter_ns()
     if staged.scored:
@@ -79,8 +83,11 @@ def decide_many(
     applied). Each decision is the one the state would get alone; its
     ``elapsed_us`` is its own stages plus its share of the shared payoff pass.
     """
+    loading = load_compiled()  # once per process: no request's own time or budget
     if budget is None:
         budget = request_budget()
+    else:
+        budget.exclude(loading)
     staged: list[_Staged | Exception] = []
     for state in states:
         start = perf_counter_ns()

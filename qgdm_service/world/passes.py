@@ -28,6 +28,7 @@ class Pass:
         "constants",
         "entry",
         "frames",
+        "games",
         "keys",
         "lateral",
         "layouts",
@@ -35,6 +36,7 @@ class Pass:
         "pair_rows",
         "player_count",
         "ring",
+        "row_count",
         "row_shifts",
         "start_speed",
         "two_phase",
@@ -55,8 +57,11 @@ class Pass:
         """Per game: safe headway, safe gap, ttc_ref."""
         self.keys: list[tuple[tuple[int, ...], int]] = []
         """Per game: its layout's shape and frame vehicle count."""
+        self.games: list[tuple[int, int, int, int]] = []
+        """Per game: its first row, its rows, its player rows and its first pair."""
         self.pair_count = 0
         self.player_count = 0
+        self.row_count = 0
         self.pair_rows: tuple[np.ndarray, np.ndarray] | None = None
         """Several games: the row j and the player row i of every pair (``prepare_pairs``)."""
         self.alone = 0
@@ -70,9 +75,11 @@ class Pass:
         actions = [a for player in game.actions for a in player]
         m, count = len(actions), len(layout.source_list)
         self.layouts.append((layout, self.pair_count, self.player_count))
+        self.games.append((self.row_count, count, m, self.pair_count))
         self.keys.append(key)
         self.pair_count += layout.pair_row.size
         self.player_count += m
+        self.row_count += count
         speed = f.speed
         self.start_speed += [speed[k] for k in layout.source_list]
         # Traffic (everyone not playing) follows its leader: IDM acceleration from now on.
@@ -127,6 +134,14 @@ class Pass:
         if len(self.layouts) == 1:
             return getattr(self.layouts[0][0], part)
         return self.joined(part)
+
+    def row_targets(self, lane: np.ndarray) -> np.ndarray:
+        """Per row, the lane it moves to: a player row's lane plus its lane change, NaN if it
+        keeps its lane (every other vehicle does); ``lane``: each row's lane."""
+        lanes = lane.tolist()
+        return np.array(
+            [lanes[k] + shift if shift else math.nan for k, shift in enumerate(self.row_shifts)]
+        )
 
     def targets(self, lane: np.ndarray) -> Any:
         """The lane each player row moves to, NaN if it keeps its lane, of every pair's player

@@ -14,6 +14,10 @@ Games whose parameters sample time alike share each numpy call (a batch's egos):
 side by side through the same elementwise arithmetic and reductions along time, so every value
 is bit for bit the one the game alone gets (a game alone broadcasts its pairs instead of taking
 them: the same values, fewer calls).
+
+With numba installed (the ``fast`` extra) the pairs are scored by the compiled loops of
+:mod:`.pairs` instead, to the same bits (``tests/world/test_pairs_compiled.py``): a game alone
+has too few pairs for numpy's cost per call to pay off.
 """
 
 from __future__ import annotations
@@ -22,6 +26,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from time import perf_counter
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -29,6 +35,29 @@ import numpy as np
 from .games.base import ScenarioGame
 from .params import Params, lane_change_phases
 from .passes import Pass
+
+_compiled: ModuleType | bool | None = None
+"""The compiled pair scoring (:mod:`.pairs`) once loaded, False without numba, None: not
+looked for yet."""
+
+
+def load_compiled() -> float:
+    """Load the compiled pair scoring (:mod:`.pairs`) if numba is installed and this process has
+    not yet; the seconds it took, 0 once done. Importing numba and the kernels' cache takes
+    about half a second and 130 MB (compiling them, on a machine's first run, a few seconds):
+    only a process that computes payoffs pays it, once, and it is no request's own cost
+    (:func:`.decide.decide`)."""
+    global _compiled
+    if _compiled is not None:
+        return 0.0
+    started = perf_counter()
+    try:
+        from . import pairs
+    except ImportError:  # no numba: the numpy formulation
+        _compiled = False
+    else:
+        _compiled = pairs
+    return perf_counter() - started
 
 
 @lru_cache(maxsize=64)
@@ -148,26 +177,10 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
         if not all(g.ring):
             on_ring &= np.repeat(g.ring, [len(lay.source_list) for lay, *_ in g.layouts])
         np.putmask(y, on_ring, 0.0)
-    # Every pair (row j, player row i) of a game: j's position minus i's, > 0 if j is ahead.
-    g.prepare_pairs()
-    x_j, x_i = g.sides(x)
-    dx = x_j - x_i
-    distance = np.abs(dx)
-    crossed = dx[1:] * dx[:-1] < 0.0  # (K, pairs): they passed each other between two samples
-    size_j, size_i = g.sides(columns[3:5])
-    half = 0.5 * (size_j + size_i)  # half the summed lengths and widths
-    worst = _pair_worst(dx, distance, crossed, g.sides(y), g.sides(v[1:]), half, g)
-    worst.reshape(-1)[
-        g.pair_index("self_slice" if len(items) == 1 else "selves")
-    ] = -1.0  # a row against itself scores 1
-    safety = np.negative(worst, out=worst)  # (rows, m) for a game alone, else one per pair
-    if any(g.row_shifts):
-        lane_j, _lane_i = g.sides(lane)
-        beside = _alongside(
-            distance[:during], crossed[: during - 1], lane_j, g.targets(lane), half[0]
-        )
-        np.putmask(safety, beside, 0.0)
-        g.mirror_zeros(safety, beside)  # both ways between lane changers
+    if _compiled is None:
+        load_compiled()
+    score = _compiled_safety if _compiled else _numpy_safety
+    safety = score(x, y, v, columns, during, g)  # (rows, m) for a game alone, else one per pair
 
     # What the other resources need: they depend on a player's own action only.
     speeds = (g.players(v[1:]).sum(axis=0) / (len(t) - 1)).tolist()
@@ -180,6 +193,51 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
                   moved[p : p + len(layout.owner_list)])
         for b, (layout, _pair, p) in zip(between, g.layouts, strict=True)
     ]  # fmt: skip
+
+
+def _compiled_safety(
+    x: np.ndarray, y: np.ndarray, v: np.ndarray, columns: np.ndarray, during: int, g: Pass
+) -> np.ndarray:
+    """Every pair's safety from the compiled loops of :mod:`.pairs`: ``(rows, m)`` for a game
+    alone, else one per pair (as the numpy formulation lays them out)."""
+    assert isinstance(_compiled, ModuleType), "load_compiled() first"
+    games = np.array(g.games)
+    _x0, _y0, _v0, length, width, lane = columns
+    ratio, overlap, beside = _compiled.pair_ratios(
+        x, y, v, length, width, lane, g.row_targets(lane), games, np.array(g.constants), during
+    )
+    safety = _compiled.pair_safety(np.expm1(ratio), overlap, beside, games)
+    g.prepare_pairs()
+    return safety.reshape(-1, g.alone) if g.alone else safety
+
+
+def _numpy_safety(
+    x: np.ndarray, y: np.ndarray, v: np.ndarray, columns: np.ndarray, during: int, g: Pass
+) -> np.ndarray:
+    """Every pair's safety in numpy calls: ``(rows, m)`` for a game alone (its pairs
+    broadcast), else one per pair (taken)."""
+    # Every pair (row j, player row i) of a game: j's position minus i's, > 0 if j is ahead.
+    g.prepare_pairs()
+    x_j, x_i = g.sides(x)
+    dx = x_j - x_i
+    distance = np.abs(dx)
+    crossed = dx[1:] * dx[:-1] < 0.0  # (K, pairs): they passed each other between two samples
+    size_j, size_i = g.sides(columns[3:5])
+    half = 0.5 * (size_j + size_i)  # half the summed lengths and widths
+    worst = _pair_worst(dx, distance, crossed, g.sides(y), g.sides(v[1:]), half, g)
+    worst.reshape(-1)[
+        g.pair_index("self_slice" if g.alone else "selves")
+    ] = -1.0  # a row against itself scores 1
+    safety = np.negative(worst, out=worst)
+    if any(g.row_shifts):
+        lane = columns[5]
+        lane_j, _lane_i = g.sides(lane)
+        beside = _alongside(
+            distance[:during], crossed[: during - 1], lane_j, g.targets(lane), half[0]
+        )
+        np.putmask(safety, beside, 0.0)
+        g.mirror_zeros(safety, beside)  # both ways between lane changers
+    return safety
 
 
 def _between(safety: np.ndarray, g: Pass) -> list[np.ndarray]:

@@ -1,0 +1,123 @@
+"""How safe every pair of a payoff pass is: the pair scoring of :mod:`.prediction` as two
+compiled loops (numba, the ``fast`` extra) around one numpy call, used when numba is installed.
+
+A pair is a row j (a player action's trajectory or another vehicle's) and a player row i of the
+same game; a pass holds the pairs of its games side by side, a game's in C order over
+``(rows, m)``. Per sample ``k`` after the first, a pair that overlaps laterally scores
+``expm1(gap / -required)`` (minus the safety of docs/payoffs.md), where ``gap`` is the bumper gap
+(0 if they passed through each other since the sample before) and
+``required = v * headway + safe_gap + ttc_ref * closing`` with ``v`` the rear vehicle's speed;
+the pair keeps its worst (largest) score, a row against itself scores -1. A lane changer
+beside a vehicle of its target lane during the lane change scores 0, both ways between two
+lane changers.
+
+Why compiled: a game alone has a few dozen pairs over a handful of samples, so the same
+arithmetic in numpy costs some 40 calls whose overhead is a fifth of a decision's time. The
+numpy formulation (:func:`.prediction._numpy_safety`) is the reference: the loops do each of its
+operations in its order on float64, without fused multiply-adds, and ``expm1`` stays numpy's own
+(its last bits differ from the C library's), so every score is bit for bit the same, alone and
+in a batch (``tests/world/test_pairs_compiled.py``).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["pair_ratios", "pair_safety"]
+
+_RATIOS = (
+    "Tuple((f8[:, ::1], b1[:, ::1], b1[::1]))"
+    "(f8[:, :], f8[:, :], f8[:, :], f8[:], f8[:], f8[:], f8[:], i8[:, :], f8[:, :], i8)"
+)
+_SAFETY = "f8[::1](f8[:, :], b1[:, :], b1[:], i8[:, :])"
+
+
+@numba.njit(_RATIOS, cache=True)
+def pair_ratios(x, y, v, length, width, lane, target, games, constants, during):
+    """Per pair and sample after the first: ``gap / -required`` and whether the two overlap
+    laterally, ``(K, pairs)``; per pair, whether i is beside j in its target lane during its
+    lane change.
+
+    ``x``, ``y``, ``v``: positions and speeds, ``(K + 1, rows)``; ``length``, ``width``,
+    ``lane``: per row; ``target``: per row, the lane a player row moves to (NaN: none);
+    ``games``: per game, its first row, rows, player rows and first pair; ``constants``: per
+    game, the safe headway, safe gap and ttc_ref; ``during``: the samples within a lane change.
+    """
+    samples = x.shape[0]
+    last = games.shape[0] - 1
+    count = games[last, 3] + games[last, 1] * games[last, 2]
+    ratio = np.empty((samples - 1, count))
+    overlap = np.empty((samples - 1, count), dtype=np.bool_)
+    beside = np.zeros(count, dtype=np.bool_)
+    for game in range(games.shape[0]):
+        first, rows, m, pair = games[game, 0], games[game, 1], games[game, 2], games[game, 3]
+        negative_headway = -constants[game, 0]
+        safe_gap, ttc_ref = constants[game, 1], constants[game, 2]
+        for row in range(rows):
+            j = first + row
+            for player in range(m):
+                i = first + player
+                p = pair + row * m + player
+                half_length = 0.5 * (length[j] + length[i])
+                half_width = 0.5 * (width[j] + width[i])
+                changing = lane[j] == target[i]  # False where i keeps its lane (NaN)
+                near = False
+                before = x[0, j] - x[0, i]
+                was_overlapping = abs(y[0, j] - y[0, i]) < half_width
+                if changing and abs(before) < half_length:
+                    near = True
+                for k in range(1, samples):
+                    dx = x[k, j] - x[k, i]
+                    distance = abs(dx)
+                    crossed = dx * before < 0.0
+                    # within the lane change: side by side at sample k, or passed since k - 1
+                    if changing and k < during and (distance < half_length or crossed):
+                        near = True
+                    overlapping = abs(y[k, j] - y[k, i]) < half_width
+                    gap = distance - half_length
+                    if gap < 0.0:
+                        gap = 0.0
+                    if crossed and was_overlapping:
+                        gap = 0.0
+                    v_i, v_j = v[k, i], v[k, j]
+                    sign = 1.0 if dx > 0.0 else (-1.0 if dx < 0.0 else 0.0)
+                    closing = (v_i - v_j) * sign
+                    if not closing > 0.0:
+                        closing = 0.0
+                    negative = (v_i if dx > 0.0 else v_j) * negative_headway
+                    negative -= safe_gap
+                    negative -= ttc_ref * closing
+                    ratio[k - 1, p] = gap / negative
+                    overlap[k - 1, p] = overlapping
+                    before, was_overlapping = dx, overlapping
+                beside[p] = near
+    return ratio, overlap, beside
+
+
+@numba.njit(_SAFETY, cache=True)
+def pair_safety(scores, overlap, beside, games):
+    """Per pair, its safety: minus its worst score (``scores``: ``expm1`` of
+    :func:`pair_ratios`'s, counted where the pair overlaps, else -1), 1 for a row against
+    itself, 0 where a lane changer is beside the other (both ways between two player rows)."""
+    samples, count = scores.shape
+    safety = np.empty(count)
+    for game in range(games.shape[0]):
+        rows, m, pair = games[game, 1], games[game, 2], games[game, 3]
+        for row in range(rows):
+            for player in range(m):
+                p = pair + row * m + player
+                if row == player:
+                    safety[p] = 1.0
+                    continue
+                worst = -1.0 if not overlap[0, p] else scores[0, p]
+                for k in range(1, samples):
+                    score = scores[k, p] if overlap[k, p] else -1.0
+                    if score > worst:
+                        worst = score
+                safety[p] = 0.0 if beside[p] else -worst
+        for row in range(m):
+            for player in range(m):
+                if beside[pair + player * m + row]:
+                    safety[pair + row * m + player] = 0.0
+    return safety

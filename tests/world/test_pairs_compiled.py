@@ -1,0 +1,47 @@
+"""The compiled pair scoring (the ``fast`` extra, numba) gives every payoff bit for bit as the
+numpy formulation does, alone and in batches, whatever the batch mixes."""
+
+from __future__ import annotations
+
+import pytest
+from test_decide_batch import games
+
+from qgdm_service.world import prediction
+from qgdm_service.world.payoffs import payoff_array, payoff_arrays
+
+pytest.importorskip("numba")
+
+
+def _payoffs(items, compiled: bool, size: int | None) -> list[bytes]:
+    """The payoff arrays of ``items`` (alone, or in batches of ``size``) with the compiled or
+    the numpy pair scoring, as bytes."""
+    prediction.load_compiled()
+    kernels = prediction._compiled
+    assert kernels, "numba is installed: the compiled pair scoring loads"
+    prediction._compiled = kernels if compiled else False
+    try:
+        if size is None:
+            return [payoff_array(game, params).tobytes() for game, params in items]
+        out = []
+        for start in range(0, len(items), size):
+            out += [u.tobytes() for u in payoff_arrays(items[start : start + size])]
+        return out
+    finally:
+        prediction._compiled = kernels
+
+
+@pytest.mark.parametrize("size", [None, 7, 50])
+def test_the_compiled_pairs_score_as_numpy_does_bit_for_bit(size):
+    items = games()
+    assert len(items) > 1000
+    numpy_payoffs = _payoffs(items, compiled=False, size=size)
+    compiled_payoffs = _payoffs(items, compiled=True, size=size)
+    pairs = zip(numpy_payoffs, compiled_payoffs, strict=True)
+    differ = [i for i, (a, b) in enumerate(pairs) if a != b]
+    assert not differ, f"{len(differ)} of {len(items)} payoff arrays differ, first {differ[:5]}"
+
+
+def test_a_process_uses_the_compiled_pairs_once_numba_is_there():
+    prediction.load_compiled()
+    assert prediction.load_compiled() == 0.0  # loaded once
+    assert prediction._compiled is not False
