@@ -3,6 +3,10 @@ numpy formulation does, alone and in batches, whatever the batch mixes."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 from test_decide_batch import games
 
@@ -45,3 +49,22 @@ def test_a_process_uses_the_compiled_pairs_once_numba_is_there():
     prediction.load_compiled()
     assert prediction.load_compiled() == 0.0  # loaded once
     assert prediction._compiled is not False
+
+
+def test_numba_is_loaded_by_deciding_only():
+    """The CLI and the clients import without numba (half a second, 130 MB); a decision
+    loads it."""
+    script = (
+        "import sys, pathlib\n"
+        "import qgdm_service.cli, qgdm_service.service.client\n"
+        "from qgdm_service.world.handler import handle\n"
+        "before = 'numba' in sys.modules\n"
+        "reply, ok = handle(pathlib.Path(sys.argv[1]).read_bytes())\n"
+        "print(before, ok, 'numba' in sys.modules)\n"
+    )
+    example = Path(__file__).resolve().parents[2] / "examples" / "world" / "merge-2p.json"
+    done = subprocess.run(
+        [sys.executable, "-c", script, str(example)], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True", "True"]
