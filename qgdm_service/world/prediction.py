@@ -201,7 +201,7 @@ def _compiled_safety(
     """Every pair's safety from the compiled loops of :mod:`.pairs`: ``(rows, m)`` for a game
     alone, else one per pair (as the numpy formulation lays them out)."""
     assert isinstance(_compiled, ModuleType), "load_compiled() first"
-    games = np.array(g.games)
+    games = np.array(g.games, dtype=np.int64)
     _x0, _y0, _v0, length, width, lane = columns
     ratio, overlap, beside = _compiled.pair_ratios(
         x, y, v, length, width, lane, g.row_targets(lane), games, np.array(g.constants), during
