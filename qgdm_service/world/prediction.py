@@ -202,9 +202,10 @@ def _compiled_safety(
     alone, else one per pair (as the numpy formulation lays them out)."""
     assert isinstance(_compiled, ModuleType), "load_compiled() first"
     games = np.array(g.games, dtype=np.int64)
+    constants = np.array(g.constants, dtype=np.float64)
     _x0, _y0, _v0, length, width, lane = columns
     ratio, overlap, beside = _compiled.pair_ratios(
-        x, y, v, length, width, lane, g.row_targets(lane), games, np.array(g.constants), during
+        x, y, v, length, width, lane, g.row_targets(lane), games, constants, during
     )
     safety = _compiled.pair_safety(np.expm1(ratio), overlap, beside, games)
     g.prepare_pairs()
