@@ -12,7 +12,7 @@ beside a vehicle of its target lane during the lane change scores 0, both ways b
 lane changers.
 
 Why compiled: a game alone has a few dozen pairs over a handful of samples, so the same
-arithmetic in numpy costs some 40 calls whose overhead is a fifth of a decision's time. The
+arithmetic in numpy costs some 40 calls whose overhead is about a sixth of a decision's time. The
 numpy formulation (:func:`.prediction._numpy_safety`) is the reference: the loops do each of its
 operations in its order on float64, without fused multiply-adds, and ``expm1`` stays numpy's own
 (its last bits differ from the C library's), so every score is bit for bit the same, alone and
