@@ -57,13 +57,8 @@ def request_budget() -> Budget:
 def decide(state: WorldState, budget: Budget | None = None) -> DecisionMsg:
     """Decide the ego's maneuver for ``state`` with ``state.method`` (WorldError if invalid),
     within ``budget`` (default: a :func:`request_budget` of its own)."""
-    loading = load_compiled()  # once per process: no request's own time or budget
-    start = perf_counter_ns()
-    if budget is None:
-        budget = request_budget()
-    else:
-        budget.exclude(loading)
-    staged = _stage(state, start)
+    budget = _ready(budget)
+    staged = _stage(state, perf_counter_ns())
     start = perf_counter_ns()
     if staged.scored:
         staged.payoffs = payoff_array(staged.game, staged.params)
@@ -83,11 +78,7 @@ def decide_many(
     applied). Each decision is the one the state would get alone; its
     ``elapsed_us`` is its own stages plus its share of the shared payoff pass.
     """
-    loading = load_compiled()  # once per process: no request's own time or budget
-    if budget is None:
-        budget = request_budget()
-    else:
-        budget.exclude(loading)
+    budget = _ready(budget)
     staged: list[_Staged | Exception] = []
     for state in states:
         start = perf_counter_ns()
@@ -103,6 +94,16 @@ def decide_many(
         for entry, u in zip(playing, payoffs, strict=True):
             entry.payoffs, entry.elapsed_ns = u, entry.elapsed_ns + share
     return [s if isinstance(s, Exception) else _finish(s, budget) for s in staged]
+
+
+def _ready(budget: Budget | None) -> Budget:
+    """``budget`` (default: a new :func:`request_budget`) once the compiled pair scoring is
+    loaded: a one-time cost per process, no request's own time or budget."""
+    loading = load_compiled()
+    if budget is None:
+        return request_budget()
+    budget.exclude(loading)
+    return budget
 
 
 @dataclass(slots=True, eq=False)

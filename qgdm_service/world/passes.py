@@ -80,6 +80,7 @@ class Pass:
         self.pair_count += layout.pair_row.size
         self.player_count += m
         self.row_count += count
+        self.alone = m if len(self.layouts) == 1 else 0
         speed = f.speed
         self.start_speed += [speed[k] for k in layout.source_list]
         # Traffic (everyone not playing) follows its leader: IDM acceleration from now on.
@@ -123,10 +124,9 @@ class Pass:
         return np.repeat(np.array(self.constants).T, counts, axis=1)
 
     def prepare_pairs(self) -> None:
-        """Index every pair's rows (several games only: one alone broadcasts)."""
-        if len(self.layouts) == 1:
-            self.alone = len(self.layouts[0][0].owner_list)
-        else:
+        """Index every pair's rows for the numpy formulation (several games only: one alone
+        broadcasts)."""
+        if not self.alone:
             self.pair_rows = (self.joined("pair_row"), self.joined("pair_player"))
 
     def pair_index(self, part: str) -> Any:
@@ -146,14 +146,11 @@ class Pass:
     def targets(self, lane: np.ndarray) -> Any:
         """The lane each player row moves to, NaN if it keeps its lane, of every pair's player
         row i (broadcast or taken as :meth:`sides`); ``lane``: each row's lane."""
-        lanes = lane.tolist()
-        target = [
-            lanes[k] + shift if shift else math.nan for k, shift in enumerate(self.row_shifts)
-        ]
+        target = self.row_targets(lane)
         if self.alone:
             return target[: self.alone]
         assert self.pair_rows is not None, "prepare_pairs() first"
-        return np.array(target).take(self.pair_rows[1])
+        return target.take(self.pair_rows[1])
 
     def mirror_zeros(self, safety: np.ndarray, beside: np.ndarray) -> None:
         """Zero the safety of a pair of two player rows (j, i) where (i, j) is ``beside`` (both

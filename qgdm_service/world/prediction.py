@@ -44,7 +44,7 @@ looked for yet."""
 def load_compiled() -> float:
     """Load the compiled pair scoring (:mod:`.pairs`) if numba is installed and this process has
     not yet; the seconds it took, 0 once done. Importing numba and the kernels' cache takes
-    about half a second and 130 MB (compiling them, on a machine's first run, a few seconds):
+    about half a second and 130 MB (compiling them, on a machine's first run, a second or two):
     only a process that computes payoffs pays it, once, and it is no request's own cost
     (:func:`.decide.decide`)."""
     global _compiled
@@ -208,7 +208,6 @@ def _compiled_safety(
         x, y, v, length, width, lane, g.row_targets(lane), games, constants, during
     )
     safety = _compiled.pair_safety(np.expm1(ratio), overlap, beside, games)
-    g.prepare_pairs()
     return safety.reshape(-1, g.alone) if g.alone else safety
 
 
