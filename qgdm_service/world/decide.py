@@ -97,7 +97,7 @@ def decide_many(
 
 
 def _ready(budget: Budget | None) -> Budget:
-    """``budget`` (default: a new :func:`request_budget`) once the compiled pair scoring is
+    """``budget`` (default: a new :func:`request_budget`) once the compiled loops are
     loaded: a one-time cost per process, no request's own time or budget."""
     loading = load_compiled()
     if budget is None:

@@ -97,6 +97,12 @@ class Pass:
         safe_gap = max(params.safe_gap, MIN_SAFE_GAP)
         self.constants.append((params.safe_headway, safe_gap, params.ttc_ref))
 
+    def row_ring(self) -> np.ndarray:
+        """Per row, whether it is of a roundabout's game (whose approach road joins the ring)."""
+        if len(self.ring) == 1:
+            return np.full(self.row_count, self.ring[0])
+        return np.repeat(self.ring, [len(layout.source_list) for layout, *_ in self.layouts])
+
     def joined(self, part: str) -> np.ndarray:
         """Layout array ``part`` of every game, end to end, in the pass's numbers."""
         return end_to_end(tuple(self.keys))[part]

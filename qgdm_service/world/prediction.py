@@ -15,9 +15,9 @@ side by side through the same elementwise arithmetic and reductions along time, 
 is bit for bit the one the game alone gets (a game alone broadcasts its pairs instead of taking
 them: the same values, fewer calls).
 
-With numba installed (the ``fast`` extra) the pairs are scored by the compiled loops of
-:mod:`.pairs` instead, to the same bits (``tests/world/test_pairs_compiled.py``): a game alone
-has too few pairs for numpy's cost per call to pay off.
+With numba installed (the ``fast`` extra) the trajectories and the pairs' scores come from the
+compiled loops of :mod:`.kernels` instead, to the same bits (``tests/world/test_kernels.py``):
+a game alone has too few rows and pairs for numpy's cost per call to pay off.
 """
 
 from __future__ import annotations
@@ -37,12 +37,12 @@ from .params import Params, lane_change_phases
 from .passes import Pass
 
 _compiled: ModuleType | bool | None = None
-"""The compiled pair scoring (:mod:`.pairs`) once loaded, False without numba, None: not
+"""The compiled loops (:mod:`.kernels`) once loaded, False without numba, None: not
 looked for yet."""
 
 
 def load_compiled() -> float:
-    """Load the compiled pair scoring (:mod:`.pairs`) if numba is installed and this process has
+    """Load the compiled loops (:mod:`.kernels`) if numba is installed and this process has
     not yet; the seconds it took, 0 once done. Importing numba and the kernels' cache takes
     about half a second and 130 MB (compiling them, on a machine's first run, a second or two):
     only a process that computes payoffs pays it, once, and it is no request's own cost
@@ -52,11 +52,11 @@ def load_compiled() -> float:
         return 0.0
     started = perf_counter()
     try:
-        from . import pairs
+        from . import kernels
     except ImportError:  # no numba: the numpy formulation
         _compiled = False
     else:
-        _compiled = pairs
+        _compiled = kernels
     return perf_counter() - started
 
 
@@ -69,7 +69,8 @@ def _times(
 ) -> tuple[Any, ...]:
     """Sample times ``0..horizon`` and the share of a lane change done at each, as columns
     ``(K+1, 1)``; the time spent in each phase of a lane change (entry: until half the lateral
-    move, then the rest); and how many samples fall within the lane change."""
+    move, then the rest); the same four as rows ``(4, K+1)`` (the compiled trajectories'); and
+    how many samples fall within the lane change."""
     t = np.linspace(0.0, horizon, steps + 1)
     if profile is None:
         share = np.minimum(t / lane_change_time, 1.0)
@@ -77,9 +78,8 @@ def _times(
         at, done = np.array(profile).T
         share = np.interp(t, at, done)
     switch, end = lane_change_phases(lane_change_time, profile)
-    times = tuple(
-        a[:, None] for a in (t, share, np.minimum(t, switch), np.maximum(t - switch, 0.0))
-    )
+    rows = np.array([t, share, np.minimum(t, switch), np.maximum(t - switch, 0.0)])
+    times = (*(row[:, None] for row in rows), rows)
     for array in times:
         array.setflags(write=False)
     return (*times, int(np.count_nonzero(t <= end)))
@@ -144,7 +144,7 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
     acceleration), so their rows go side by side through the same arithmetic, elementwise or
     reduced along time: each value is bit for bit the one its game scored alone gets."""
     params = items[0][1]
-    t, share, entry_time, rest_time, during = _times(
+    t, share, entry_time, rest_time, samples, during = _times(
         params.horizon, params.steps, params.lane_change_time, params.lane_change_profile
     )
     g = Pass(two_phase)
@@ -154,10 +154,43 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
         columns = g.frames[0].take(g.layouts[0][0].source, axis=1)
     else:
         columns = np.concatenate(g.frames, axis=1).take(g.joined("source"), axis=1)
+    if _compiled is None:
+        load_compiled()
+    # safety: (rows, m) for a game alone, else one per pair.
+    if _compiled:
+        motion = np.array([g.accels, g.entry if two_phase else g.accels, g.lateral])
+        x, y, v = _compiled.trajectories(columns, motion, samples, g.row_ring(), two_phase)
+        safety = _compiled_safety(x, y, v, columns, during, g)
+    else:
+        x, y, v = _numpy_trajectories(columns, g, t, share, entry_time, rest_time)
+        safety = _numpy_safety(x, y, v, columns, during, g)
+
+    # What the other resources need: they depend on a player's own action only.
+    speeds = (g.players(v[1:]).sum(axis=0) / (len(t) - 1)).tolist()
+    moved = (g.players(x[-1]) - g.players(x[0])).tolist()
+    # Player i's safety in a profile: worst of its row against traffic and the others' rows
+    # (a row against itself scores 1; rows of one player never meet in a profile).
+    between = _between(safety, g)
+    return [
+        Predicted(b, layout.rows, layout.owner_list, speeds[p : p + len(layout.owner_list)],
+                  moved[p : p + len(layout.owner_list)])
+        for b, (layout, _pair, p) in zip(between, g.layouts, strict=True)
+    ]  # fmt: skip
+
+
+def _numpy_trajectories(
+    columns: np.ndarray,
+    g: Pass,
+    t: np.ndarray,
+    share: np.ndarray,
+    entry_time: np.ndarray,
+    rest_time: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every row's position, lateral position and speed per sample, ``(K + 1, rows)``, in numpy
+    calls (time first: reductions over time run along the fast axis)."""
     x0, y0, v0, length, _width, lane = columns
-    # Time first, (K+1, R): reductions over time run along the fast axis.
     accels, entry, start_speed = g.accels, g.entry, g.start_speed
-    if two_phase:
+    if g.two_phase:
         # Two phases: the entry acceleration until half the lane change, then ``accel``.
         table = np.array(
             [_halves(entry), entry, _stop_times(start_speed, entry), _halves(accels), accels,
@@ -175,30 +208,15 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
     if any(g.ring):  # a roundabout's approach-road vehicle is on the ring past x = 0
         on_ring = (lane < 0.0) & (x + 0.5 * length >= 0.0)
         if not all(g.ring):
-            on_ring &= np.repeat(g.ring, [len(lay.source_list) for lay, *_ in g.layouts])
+            on_ring &= g.row_ring()
         np.putmask(y, on_ring, 0.0)
-    if _compiled is None:
-        load_compiled()
-    score = _compiled_safety if _compiled else _numpy_safety
-    safety = score(x, y, v, columns, during, g)  # (rows, m) for a game alone, else one per pair
-
-    # What the other resources need: they depend on a player's own action only.
-    speeds = (g.players(v[1:]).sum(axis=0) / (len(t) - 1)).tolist()
-    moved = (g.players(x[-1]) - g.players(x[0])).tolist()
-    # Player i's safety in a profile: worst of its row against traffic and the others' rows
-    # (a row against itself scores 1; rows of one player never meet in a profile).
-    between = _between(safety, g)
-    return [
-        Predicted(b, layout.rows, layout.owner_list, speeds[p : p + len(layout.owner_list)],
-                  moved[p : p + len(layout.owner_list)])
-        for b, (layout, _pair, p) in zip(between, g.layouts, strict=True)
-    ]  # fmt: skip
+    return x, y, v
 
 
 def _compiled_safety(
     x: np.ndarray, y: np.ndarray, v: np.ndarray, columns: np.ndarray, during: int, g: Pass
 ) -> np.ndarray:
-    """Every pair's safety from the compiled loops of :mod:`.pairs`: ``(rows, m)`` for a game
+    """Every pair's safety from the compiled loops of :mod:`.kernels`: ``(rows, m)`` for a game
     alone, else one per pair (as the numpy formulation lays them out)."""
     assert isinstance(_compiled, ModuleType), "load_compiled() first"
     games = np.array(g.games, dtype=np.int64)

@@ -1,8 +1,13 @@
-"""How safe every pair of a payoff pass is: the pair scoring of :mod:`.prediction` as two
-compiled loops (numba, the ``fast`` extra) around one numpy call, used when numba is installed.
+"""The payoff pass of :mod:`.prediction` as compiled loops (numba, the ``fast`` extra), used
+when numba is installed: every row's trajectory, then how safe every pair is.
 
-A pair is a row j (a player action's trajectory or another vehicle's) and a player row i of the
-same game; a pass holds the pairs of its games side by side, a game's in C order over
+Trajectories: a row holds its acceleration (a two-phase lane changer its entry acceleration
+until half the move, then its own), its speed floored at 0, and moves sideways by its share of
+the lane change at each sample; a roundabout's approach-road vehicle is on the ring (y = 0)
+once its front passes x = 0.
+
+Pairs: a pair is a row j (a player action's trajectory or another vehicle's) and a player row
+i of the same game; a pass holds the pairs of its games side by side, a game's in C order over
 ``(rows, m)``. Per sample ``k`` after the first, a pair that overlaps laterally scores
 ``expm1(gap / -required)`` (minus the safety of docs/payoffs.md), where ``gap`` is the bumper gap
 (0 if they passed through each other since the sample before) and
@@ -11,12 +16,12 @@ the pair keeps its worst (largest) score, a row against itself scores -1. A lane
 beside a vehicle of its target lane during the lane change scores 0, both ways between two
 lane changers.
 
-Why compiled: a game alone has a few dozen pairs over a handful of samples, so the same
-arithmetic in numpy costs some 40 calls whose overhead is about a sixth of a decision's time. The
-numpy formulation (:func:`.prediction._numpy_safety`) is the reference: the loops do each of its
-operations in its order on float64, without fused multiply-adds, and ``expm1`` stays numpy's own
-(its last bits differ from the C library's), so every score is bit for bit the same, alone and
-in a batch (``tests/world/test_pairs_compiled.py``).
+Why compiled: a game alone has a dozen rows and a few dozen pairs over a handful of samples, so
+the same arithmetic in numpy costs some 50 calls whose overhead is most of the pass's time. The
+numpy formulation (:mod:`.prediction`) is the reference: the loops do each of its operations in
+its order on float64, without fused multiply-adds, and ``expm1`` stays numpy's own (its last
+bits differ from the C library's), so every score is bit for bit the same, alone and in a batch
+(``tests/world/test_kernels.py``).
 """
 
 from __future__ import annotations
@@ -24,13 +29,67 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["pair_ratios", "pair_safety"]
+__all__ = ["pair_ratios", "pair_safety", "trajectories"]
 
 _RATIOS = (
     "Tuple((f8[:, ::1], b1[:, ::1], b1[::1]))"
     "(f8[:, :], f8[:, :], f8[:, :], f8[:], f8[:], f8[:], f8[:], i8[:, :], f8[:, :], i8)"
 )
 _SAFETY = "f8[::1](f8[:, :], b1[:, :], b1[:], i8[:, :])"
+
+_READ_ONLY_ROWS = numba.types.Array(numba.float64, 2, "C", readonly=True)
+_TRAJECTORIES = numba.types.Tuple([numba.float64[:, ::1]] * 3)(
+    numba.float64[:, :], numba.float64[:, :], _READ_ONLY_ROWS, numba.boolean[::1], numba.boolean
+)
+
+
+@numba.njit(_TRAJECTORIES, cache=True)
+def trajectories(columns, motion, samples, ring, two_phase):
+    """Every row's position, lateral position and speed per sample, ``(K + 1, rows)`` each.
+
+    ``columns``: the rows' ``x, y, speed, length, width, lane`` at the start, ``(6, rows)``;
+    ``motion``: per row its acceleration, entry acceleration and lateral move (m), ``(3,
+    rows)``; ``samples``: per sample its time, the share of a lane change done, and the time
+    spent in each phase of a lane change, ``(4, K + 1)`` (without ``two_phase``, the
+    acceleration is held the whole time); ``ring``: per row, whether it is of a roundabout's
+    game.
+    """
+    count, rows = samples.shape[1], columns.shape[1]
+    x = np.empty((count, rows))
+    y = np.empty((count, rows))
+    v = np.empty((count, rows))
+    for r in range(rows):
+        x0, y0, v0, length, lane = (
+            columns[0, r],
+            columns[1, r],
+            columns[2, r],
+            columns[3, r],
+            columns[5, r],
+        )
+        accel, entry, lateral = motion[0, r], motion[1, r], motion[2, r]
+        first = entry if two_phase else accel
+        # When the first phase's braking stops the row (inf: never), as _stop_times says.
+        stop = v0 / (-first if -first > 1e-12 else 1e-12) if first < 0.0 else np.inf
+        half, rest_half = 0.5 * first, 0.5 * accel
+        floor = -accel if -accel > 1e-12 else 1e-12
+        for k in range(count):
+            held = samples[2, k] if two_phase else samples[0, k]
+            te = held if held <= stop else stop
+            xk = x0 + te * (half * te + v0)
+            vk = first * te + v0
+            vk = vk if vk >= 0.0 else 0.0
+            if two_phase:
+                after = vk / floor if accel < 0.0 else np.inf
+                held = samples[3, k]
+                te = held if held <= after else after
+                xk = xk + te * (rest_half * te + vk)
+                vk = accel * te + vk
+                vk = vk if vk >= 0.0 else 0.0
+            yk = y0 + samples[1, k] * lateral
+            if ring[r] and lane < 0.0 and xk + 0.5 * length >= 0.0:
+                yk = 0.0
+            x[k, r], y[k, r], v[k, r] = xk, yk, vk
+    return x, y, v
 
 
 @numba.njit(_RATIOS, cache=True)

@@ -1,5 +1,5 @@
-"""The compiled pair scoring (the ``fast`` extra, numba) gives every payoff bit for bit as the
-numpy formulation does, alone and in batches, whatever the batch mixes."""
+"""The compiled loops (the ``fast`` extra, numba: trajectories, pair scoring) give every payoff
+bit for bit as the numpy formulation does, alone and in batches, whatever the batch mixes."""
 
 from __future__ import annotations
 
@@ -18,10 +18,10 @@ pytest.importorskip("numba")
 
 def _payoffs(items, compiled: bool, size: int | None) -> list[bytes]:
     """The payoff arrays of ``items`` (alone, or in batches of ``size``) with the compiled or
-    the numpy pair scoring, as bytes."""
+    the numpy formulation, as bytes."""
     prediction.load_compiled()
     kernels = prediction._compiled
-    assert kernels, "numba is installed: the compiled pair scoring loads"
+    assert kernels, "numba is installed: the compiled loops load"
     prediction._compiled = kernels if compiled else False
     try:
         if size is None:
@@ -35,7 +35,7 @@ def _payoffs(items, compiled: bool, size: int | None) -> list[bytes]:
 
 
 @pytest.mark.parametrize("size", [None, 7, 50])
-def test_the_compiled_pairs_score_as_numpy_does_bit_for_bit(size):
+def test_the_compiled_loops_score_as_numpy_does_bit_for_bit(size):
     items = games()
     assert len(items) > 1000
     numpy_payoffs = _payoffs(items, compiled=False, size=size)
@@ -45,7 +45,7 @@ def test_the_compiled_pairs_score_as_numpy_does_bit_for_bit(size):
     assert not differ, f"{len(differ)} of {len(items)} payoff arrays differ, first {differ[:5]}"
 
 
-def test_a_process_uses_the_compiled_pairs_once_numba_is_there():
+def test_a_process_uses_the_compiled_loops_once_numba_is_there():
     prediction.load_compiled()
     assert prediction.load_compiled() == 0.0  # loaded once
     assert prediction._compiled is not False
