@@ -13,6 +13,7 @@ pure function of the world state and the file.
 from __future__ import annotations
 
 import json
+from bisect import bisect_right
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
@@ -74,9 +75,9 @@ class Table:
     def context(self, scenario: str, u: np.ndarray) -> str:
         """The context key of a game of ``scenario`` with payoffs ``u`` (shape ``(n, k...)``)."""
         u0 = u[0]
+        # bisect_right: numpy's searchsorted(side="right") on a tuple, a NaN past every edge.
         buckets = ",".join(
-            f"{name}{int(np.searchsorted(edges, FEATURES[name](u0), side='right'))}"
-            for name, edges in self.edges.items()
+            f"{name}{bisect_right(edges, FEATURES[name](u0))}" for name, edges in self.edges.items()
         )
         return f"{shape_key(scenario, u)}:{buckets}"
 

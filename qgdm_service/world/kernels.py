@@ -29,7 +29,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["pair_ratios", "pair_safety", "trajectories"]
+from .models.idm import MAX_BRAKE
+
+__all__ = ["pair_ratios", "pair_safety", "traffic_accels", "trajectories"]
 
 _RATIOS = (
     "Tuple((f8[:, ::1], b1[:, ::1], b1[::1]))"
@@ -37,27 +39,63 @@ _RATIOS = (
 )
 _SAFETY = "f8[::1](f8[:, :], b1[:, :], b1[:], i8[:, :])"
 
+_TRAFFIC = "f8[::1](f8[:, :], i8, f8[:], f8, f8, f8, f8)"
 _READ_ONLY_ROWS = numba.types.Array(numba.float64, 2, "C", readonly=True)
 _TRAJECTORIES = numba.types.Tuple([numba.float64[:, ::1]] * 3)(
-    numba.float64[:, :], numba.float64[:, :], _READ_ONLY_ROWS, numba.boolean[::1], numba.boolean
+    numba.float64[:, :], numba.float64[:, :], _READ_ONLY_ROWS, numba.int64[:, :], numba.boolean
 )
 
 
+@numba.njit(_TRAFFIC, cache=True)
+def traffic_accels(columns, first, free, s0, headway, a, scale):
+    """:func:`.models.idm.traffic_accels` of the frame ``columns`` (``x, y, speed, length,
+    width, lane``, ``(6, N)``) from frame vehicle ``first`` on: ``free`` is each vehicle's
+    ``1 - (speed / v0) ** delta`` (numpy's power), ``s0``, ``headway``, ``a`` the IDM's and
+    ``scale`` its ``2 sqrt(a b)``. The same comparisons as Python's ``max`` and ``min`` there,
+    so the same zeros."""
+    x, v, length, lane = columns[0], columns[2], columns[3], columns[5]
+    # By lane, then along the road, then frame order (stable sorts): a vehicle's leader is next.
+    order = np.argsort(x, kind="mergesort")
+    order = order[np.argsort(lane[order], kind="mergesort")]
+    accel = np.zeros(x.shape[0] - first)
+    for n in range(x.shape[0] - 1):
+        i, j = order[n], order[n + 1]
+        if lane[i] == lane[j] and i >= first:
+            speed = v[i]
+            gap = x[j] - x[i] - 0.5 * (length[j] + length[i])
+            if gap < 0.1:
+                gap = 0.1
+            push = speed * (headway + (speed - v[j]) / scale)
+            if push < 0.0:
+                push = 0.0
+            pressure = (s0 + push) / gap
+            value = a * (free[i] - pressure * pressure)
+            if value < -MAX_BRAKE:
+                value = -MAX_BRAKE
+            if value > 0.0:
+                value = 0.0
+            accel[i - first] = value
+    return accel
+
+
 @numba.njit(_TRAJECTORIES, cache=True)
-def trajectories(columns, motion, samples, ring, two_phase):
+def trajectories(columns, motion, samples, games, two_phase):
     """Every row's position, lateral position and speed per sample, ``(K + 1, rows)`` each.
 
     ``columns``: the rows' ``x, y, speed, length, width, lane`` at the start, ``(6, rows)``;
-    ``motion``: per row its acceleration, entry acceleration and lateral move (m), ``(3,
-    rows)``; ``samples``: per sample its time, the share of a lane change done, and the time
-    spent in each phase of a lane change, ``(4, K + 1)`` (without ``two_phase``, the
-    acceleration is held the whole time); ``ring``: per row, whether it is of a roundabout's
-    game.
+    ``motion``: per row its acceleration, entry acceleration and lateral move (m) (and its lane
+    change, unused here), ``(4, rows)``; ``samples``: per sample its time, the share of a lane
+    change done, and the time spent in each phase of a lane change, ``(4, K + 1)`` (without
+    ``two_phase``, the acceleration is held the whole time); ``games``: per game, its first row
+    and rows (then its player rows, first pair and whether it is a roundabout's).
     """
     count, rows = samples.shape[1], columns.shape[1]
     x = np.empty((count, rows))
     y = np.empty((count, rows))
     v = np.empty((count, rows))
+    ring = np.zeros(rows, dtype=np.bool_)
+    for game in range(games.shape[0]):
+        ring[games[game, 0] : games[game, 0] + games[game, 1]] = games[game, 4] != 0
     for r in range(rows):
         x0, y0, v0, length, lane = (
             columns[0, r],
@@ -93,13 +131,13 @@ def trajectories(columns, motion, samples, ring, two_phase):
 
 
 @numba.njit(_RATIOS, cache=True)
-def pair_ratios(x, y, v, length, width, lane, target, games, constants, during):
+def pair_ratios(x, y, v, length, width, lane, shift, games, constants, during):
     """Per pair and sample after the first: ``gap / -required`` and whether the two overlap
     laterally, ``(K, pairs)``; per pair, whether i is beside j in its target lane during its
     lane change.
 
     ``x``, ``y``, ``v``: positions and speeds, ``(K + 1, rows)``; ``length``, ``width``,
-    ``lane``: per row; ``target``: per row, the lane a player row moves to (NaN: none);
+    ``lane``: per row; ``shift``: per row, the lanes a player row moves (0: none);
     ``games``: per game, its first row, rows, player rows and first pair; ``constants``: per
     game, the safe headway, safe gap and ttc_ref; ``during``: the samples within a lane change.
     """
@@ -120,7 +158,8 @@ def pair_ratios(x, y, v, length, width, lane, target, games, constants, during):
                 p = pair + row * m + player
                 half_length = 0.5 * (length[j] + length[i])
                 half_width = 0.5 * (width[j] + width[i])
-                changing = lane[j] == target[i]  # False where i keeps its lane (NaN)
+                # i's target lane is lane[i] + shift[i] (as Pass.row_targets says)
+                changing = shift[i] != 0.0 and lane[j] == lane[i] + shift[i]
                 near = False
                 before = x[0, j] - x[0, i]
                 was_overlapping = abs(y[0, j] - y[0, i]) < half_width

@@ -6,14 +6,19 @@ them (:mod:`.layout`) — a game alone broadcasts its pairs, several take them.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from .frame import Frame
 from .games.base import ScenarioGame
 from .layout import Layout, end_to_end, layout_of
 from .models.idm import resolved_idm, traffic_accels
-from .params import Params
+from .params import IdmParams, Params
+
+Traffic = Callable[[Frame, int, IdmParams], list[float]]
+"""The accelerations of a frame's vehicles from a given one on, with an IDM."""
 
 MIN_SAFE_GAP = 0.1
 """Floor of the safe gap, m (keeps the safety score defined at standstill with s0 = 0)."""
@@ -39,11 +44,14 @@ class Pass:
         "row_count",
         "row_shifts",
         "start_speed",
+        "traffic",
         "two_phase",
     )  # fmt: skip
 
-    def __init__(self, two_phase: bool) -> None:
+    def __init__(self, two_phase: bool, traffic: Traffic = traffic_accels) -> None:
         self.two_phase = two_phase
+        self.traffic = traffic
+        """How the traffic's accelerations are computed (the reference, or the compiled loop)."""
         self.layouts: list[tuple[Layout, int, int]] = []
         """Each game's layout, its first pair and first player row in the pass."""
         self.frames: list[np.ndarray] = []
@@ -57,8 +65,9 @@ class Pass:
         """Per game: safe headway, safe gap, ttc_ref."""
         self.keys: list[tuple[tuple[int, ...], int]] = []
         """Per game: its layout's shape and frame vehicle count."""
-        self.games: list[tuple[int, int, int, int]] = []
-        """Per game: its first row, its rows, its player rows and its first pair."""
+        self.games: list[tuple[int, int, int, int, bool]] = []
+        """Per game: its first row, its rows, its player rows, its first pair and whether it is
+        a roundabout's."""
         self.pair_count = 0
         self.player_count = 0
         self.row_count = 0
@@ -75,7 +84,8 @@ class Pass:
         actions = [a for player in game.actions for a in player]
         m, count = len(actions), len(layout.source_list)
         self.layouts.append((layout, self.pair_count, self.player_count))
-        self.games.append((self.row_count, count, m, self.pair_count))
+        ring = game.scenario == "roundabout"
+        self.games.append((self.row_count, count, m, self.pair_count, ring))
         self.keys.append(key)
         self.pair_count += layout.pair_row.size
         self.player_count += m
@@ -84,7 +94,7 @@ class Pass:
         speed = f.speed
         self.start_speed += [speed[k] for k in layout.source_list]
         # Traffic (everyone not playing) follows its leader: IDM acceleration from now on.
-        others = traffic_accels(f, len(game.actions), resolved_idm(params, game.desired_speed))
+        others = self.traffic(f, len(game.actions), resolved_idm(params, game.desired_speed))
         self.accels += [a.accel for a in actions] + others
         if self.two_phase:
             self.entry += [a.accel if a.entry_accel is None else a.entry_accel for a in actions]
@@ -93,7 +103,7 @@ class Pass:
         self.row_shifts += shifts + [0] * (count - m)
         self.lateral += [shift * f.lane_width for shift in shifts] + [0.0] * (count - m)
         self.frames.append(f.columns)
-        self.ring.append(game.scenario == "roundabout")
+        self.ring.append(ring)
         safe_gap = max(params.safe_gap, MIN_SAFE_GAP)
         self.constants.append((params.safe_headway, safe_gap, params.ttc_ref))
 

@@ -32,8 +32,10 @@ from typing import Any
 
 import numpy as np
 
+from .frame import Frame
 from .games.base import ScenarioGame
-from .params import Params, lane_change_phases
+from .models.idm import traffic_accels
+from .params import IdmParams, Params, lane_change_phases
 from .passes import Pass
 
 _compiled: ModuleType | bool | None = None
@@ -147,20 +149,18 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
     t, share, entry_time, rest_time, samples, during = _times(
         params.horizon, params.steps, params.lane_change_time, params.lane_change_profile
     )
-    g = Pass(two_phase)
+    if _compiled is None:
+        load_compiled()
+    g = Pass(two_phase, _compiled_traffic if _compiled else traffic_accels)
     for game, game_params in items:
         g.add(game, game_params)
     if len(items) == 1:
         columns = g.frames[0].take(g.layouts[0][0].source, axis=1)
     else:
         columns = np.concatenate(g.frames, axis=1).take(g.joined("source"), axis=1)
-    if _compiled is None:
-        load_compiled()
     # safety: (rows, m) for a game alone, else one per pair.
     if _compiled:
-        motion = np.array([g.accels, g.entry if two_phase else g.accels, g.lateral])
-        x, y, v = _compiled.trajectories(columns, motion, samples, g.row_ring(), two_phase)
-        safety = _compiled_safety(x, y, v, columns, during, g)
+        x, y, v, safety = _compiled_pass(columns, g, samples, during)
     else:
         x, y, v = _numpy_trajectories(columns, g, t, share, entry_time, rest_time)
         safety = _numpy_safety(x, y, v, columns, during, g)
@@ -213,20 +213,34 @@ def _numpy_trajectories(
     return x, y, v
 
 
-def _compiled_safety(
-    x: np.ndarray, y: np.ndarray, v: np.ndarray, columns: np.ndarray, during: int, g: Pass
-) -> np.ndarray:
-    """Every pair's safety from the compiled loops of :mod:`.kernels`: ``(rows, m)`` for a game
-    alone, else one per pair (as the numpy formulation lays them out)."""
+def _compiled_pass(
+    columns: np.ndarray, g: Pass, samples: np.ndarray, during: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The trajectories (``x``, ``y``, ``v``) and every pair's safety from the compiled loops
+    of :mod:`.kernels`: ``(rows, m)`` for a game alone, else one per pair (as the numpy
+    formulation lays them out)."""
     assert isinstance(_compiled, ModuleType), "load_compiled() first"
     games = np.array(g.games, dtype=np.int64)
+    entry = g.entry if g.two_phase else g.accels
+    motion = np.array([g.accels, entry, g.lateral, g.row_shifts])
+    x, y, v = _compiled.trajectories(columns, motion, samples, games, g.two_phase)
     constants = np.array(g.constants, dtype=np.float64)
     _x0, _y0, _v0, length, width, lane = columns
     ratio, overlap, beside = _compiled.pair_ratios(
-        x, y, v, length, width, lane, g.row_targets(lane), games, constants, during
+        x, y, v, length, width, lane, motion[3], games, constants, during
     )
     safety = _compiled.pair_safety(np.expm1(ratio), overlap, beside, games)
-    return safety.reshape(-1, g.alone) if g.alone else safety
+    return x, y, v, safety.reshape(-1, g.alone) if g.alone else safety
+
+
+def _compiled_traffic(frame: Frame, first: int, idm: IdmParams) -> list[float]:
+    """:func:`.models.idm.traffic_accels` from the compiled loop (numpy's power first, on every
+    frame vehicle: an elementwise function, so each value is the one it gets alone)."""
+    assert isinstance(_compiled, ModuleType), "load_compiled() first"
+    free = 1.0 - (frame.columns[2] / idm.v0) ** idm.delta
+    scale = 2.0 * math.sqrt(idm.a * idm.b)
+    accels = _compiled.traffic_accels(frame.columns, first, free, idm.s0, idm.T, idm.a, scale)
+    return accels.tolist()
 
 
 def _numpy_safety(

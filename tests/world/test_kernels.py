@@ -7,10 +7,16 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 from test_decide_batch import games
 
 from qgdm_service.world import prediction
+from qgdm_service.world.frame import Frame
+from qgdm_service.world.models.idm import traffic_accels
+from qgdm_service.world.params import IdmParams
 from qgdm_service.world.payoffs import payoff_array, payoff_arrays
 
 pytest.importorskip("numba")
@@ -68,3 +74,38 @@ def test_numba_is_loaded_by_deciding_only():
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["False", "True", "True"]
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    vehicles=st.lists(
+        st.tuples(
+            st.sampled_from([-20.0, -0.0, 0.0, 3.5, 4.0, 4.05, 50.0]) | st.floats(-80.0, 80.0),
+            st.sampled_from([0.0, 1.0, 2.0, -1.0]),
+            st.sampled_from([0.0, 0.02, 0.1]) | st.floats(0.0, 40.0),
+            st.sampled_from([4.0, 5.0, 12.0]),
+        ),
+        min_size=1,
+        max_size=40,
+    ),
+    first=st.integers(0, 40),
+    delta=st.sampled_from([4.0, 2.0, 3.3]),
+    s0=st.sampled_from([0.0, 2.0]),
+)
+# A crawling follower 5 cm behind its leader, no standstill gap: the gap's floor decides.
+@example(vehicles=[(0.0, 1.0, 0.13, 4.0), (4.05, 1.0, 0.13, 4.0)], first=0, delta=4.0, s0=0.0)
+def test_the_compiled_traffic_brakes_as_the_reference_does(vehicles, first, delta, s0):
+    """Close, touching and overlapping followers (the gap's floor), ties along the road (frame
+    order decides, also in frames too long for a sort to be stable by chance), crawling and
+    fast followers: bit for bit the IDM reference's."""
+    prediction.load_compiled()
+    frame = Frame.of(
+        tuple(f"v{k}" for k in range(len(vehicles))),
+        [(x, lane * 4.0, v, length, 2.0, lane) for x, lane, v, length in vehicles],
+        4.0,
+    )
+    idm = IdmParams(s0=s0, delta=delta, v0=30.0)
+    first = min(first, len(vehicles))
+    want = traffic_accels(frame, first, idm)
+    got = prediction._compiled_traffic(frame, first, idm)
+    assert np.array(got).tobytes() == np.array(want).tobytes()
