@@ -281,6 +281,7 @@ class RawBatchReply(msgspec.Struct, forbid_unknown_fields=False):
 
 
 _KIND_DECODER = msgspec.json.Decoder(_Kind)
+_BATCH_NAME = BATCH_SCHEMA.encode()
 _BATCH_DECODER = msgspec.json.Decoder(_BatchEnvelope)
 _BATCH_REPLY_DECODER = msgspec.json.Decoder(RawBatchReply)
 
@@ -288,6 +289,10 @@ _BATCH_REPLY_DECODER = msgspec.json.Decoder(RawBatchReply)
 def is_batch(payload: bytes) -> bool:
     """Whether ``payload`` is a batch message (its ``schema`` says so) within the size limit."""
     if len(payload) > MAX_PAYLOAD_BYTES:
+        return False
+    # A batch names its schema, literally or with escapes: bytes with neither are none (the
+    # scan costs a tenth of a decode).
+    if isinstance(payload, bytes) and _BATCH_NAME not in payload and b"\\" not in payload:
         return False
     try:
         return _KIND_DECODER.decode(payload).schema == BATCH_SCHEMA

@@ -31,13 +31,19 @@ import numpy as np
 
 from .models.idm import MAX_BRAKE
 
-__all__ = ["pair_ratios", "pair_safety", "traffic_accels", "trajectories"]
+__all__ = ["pair_ratios", "pair_safety", "profile_safety", "traffic_accels", "trajectories"]
 
 _RATIOS = (
     "Tuple((f8[:, ::1], b1[:, ::1], b1[::1]))"
     "(f8[:, :], f8[:, :], f8[:, :], f8[:], f8[:], f8[:], f8[:], i8[:, :], f8[:, :], i8)"
 )
 _SAFETY = "f8[::1](f8[:, :], b1[:, :], b1[:], i8[:, :])"
+_PROFILES = numba.float64[:, ::1](
+    numba.float64[::1],
+    numba.types.Array(numba.int64, 3, "A", readonly=True),
+    numba.types.Array(numba.int64, 2, "A", readonly=True),
+    numba.int64,
+)
 
 _TRAFFIC = "f8[::1](f8[:, :], i8, f8[:], f8, f8, f8, f8)"
 _READ_ONLY_ROWS = numba.types.Array(numba.float64, 2, "C", readonly=True)
@@ -219,3 +225,29 @@ def pair_safety(scores, overlap, beside, games):
                 if beside[pair + player * m + row]:
                     safety[pair + row * m + player] = 0.0
     return safety
+
+
+@numba.njit(_PROFILES, cache=True)
+def profile_safety(safety, pairs, rows, m):
+    """A game alone: each player's safety in each profile, ``(P, n)``, the worst of its pairs
+    with the other players' rows of the profile (``pairs``, ``(n, P, n)``) and with every
+    other vehicle (the rows past the ``m`` player rows); ``safety``: per pair, ``(rows, m)``
+    in C order; ``rows``: each profile's row per player."""
+    n, profiles = pairs.shape[0], pairs.shape[1]
+    others = safety.shape[0] // m - m
+    worst = np.empty((profiles, n))
+    for p in range(profiles):
+        for i in range(n):
+            w = safety[pairs[0, p, i]]
+            for j in range(1, n):
+                s = safety[pairs[j, p, i]]
+                if s < w:
+                    w = s
+            if others:
+                column = rows[p, i]
+                for row in range(m, m + others):
+                    s = safety[row * m + column]
+                    if s < w:
+                        w = s
+            worst[p, i] = w
+    return worst

@@ -158,19 +158,17 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
         columns = g.frames[0].take(g.layouts[0][0].source, axis=1)
     else:
         columns = np.concatenate(g.frames, axis=1).take(g.joined("source"), axis=1)
-    # safety: (rows, m) for a game alone, else one per pair.
+    # Player i's safety in a profile: worst of its row against traffic and the others' rows
+    # (a row against itself scores 1; rows of one player never meet in a profile).
     if _compiled:
-        x, y, v, safety = _compiled_pass(columns, g, samples, during)
+        x, y, v, between = _compiled_pass(columns, g, samples, during)
     else:
         x, y, v = _numpy_trajectories(columns, g, t, share, entry_time, rest_time)
-        safety = _numpy_safety(x, y, v, columns, during, g)
+        between = _between(_numpy_safety(x, y, v, columns, during, g), g)
 
     # What the other resources need: they depend on a player's own action only.
     speeds = (g.players(v[1:]).sum(axis=0) / (len(t) - 1)).tolist()
     moved = (g.players(x[-1]) - g.players(x[0])).tolist()
-    # Player i's safety in a profile: worst of its row against traffic and the others' rows
-    # (a row against itself scores 1; rows of one player never meet in a profile).
-    between = _between(safety, g)
     return [
         Predicted(b, layout.rows, layout.owner_list, speeds[p : p + len(layout.owner_list)],
                   moved[p : p + len(layout.owner_list)])
@@ -215,10 +213,9 @@ def _numpy_trajectories(
 
 def _compiled_pass(
     columns: np.ndarray, g: Pass, samples: np.ndarray, during: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The trajectories (``x``, ``y``, ``v``) and every pair's safety from the compiled loops
-    of :mod:`.kernels`: ``(rows, m)`` for a game alone, else one per pair (as the numpy
-    formulation lays them out)."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[np.ndarray]]:
+    """The trajectories (``x``, ``y``, ``v``) and each game's players' safety per profile
+    (:func:`_between`) from the compiled loops of :mod:`.kernels`."""
     assert isinstance(_compiled, ModuleType), "load_compiled() first"
     games = np.array(g.games, dtype=np.int64)
     entry = g.entry if g.two_phase else g.accels
@@ -230,7 +227,10 @@ def _compiled_pass(
         x, y, v, length, width, lane, motion[3], games, constants, during
     )
     safety = _compiled.pair_safety(np.expm1(ratio), overlap, beside, games)
-    return x, y, v, safety.reshape(-1, g.alone) if g.alone else safety
+    if m := g.alone:
+        layout = g.layouts[0][0]
+        return x, y, v, [_compiled.profile_safety(safety, layout.pairs, layout.rows, m)]
+    return x, y, v, _between(safety, g)
 
 
 def _compiled_traffic(frame: Frame, first: int, idm: IdmParams) -> list[float]:

@@ -116,6 +116,17 @@ def test_a_world_state_is_not_a_batch_and_still_decides_alone():
     assert ok and decode_decision(reply).request_id == RID
 
 
+def test_a_batch_whose_schema_is_spelled_with_escapes_is_still_a_batch():
+    """is_batch skips the decode when the bytes cannot name the batch schema; JSON escapes
+    can spell it without its literal bytes."""
+    escaped = encode_batch([GOOD, GOOD], "esc").replace(
+        BATCH_SCHEMA.encode(), BATCH_SCHEMA.replace(".", "\\u002e").encode()
+    )
+    assert BATCH_SCHEMA.encode() not in escaped and is_batch(escaped)
+    reply, ok = handle(escaped)
+    assert ok and len(decode_batch_reply(reply).results) == 2
+
+
 def test_the_states_of_a_batch_share_one_time_budget():
     """These states each search for about 40 ms on a quiet machine (an 8-state batch would hold
     the replica for 0.3 s with a budget per state); the batch's one 200 ms budget refuses the
