@@ -149,8 +149,8 @@ def preset_distribution(method: str, shape: tuple[int, ...]) -> Distribution:
     return distribution(shape, preset(method, shape))
 
 
-def _cg_ms(payoffs: np.ndarray, _ne: Profiles, _spec: None, budget: Budget) -> Distribution:
-    return cg_ms_joint(payoffs, budget), 0.0
+def _cg_ms(payoffs: np.ndarray, pure_ne: Profiles, _spec: None, budget: Budget) -> Distribution:
+    return cg_ms_joint(payoffs, budget, pure_ne), 0.0
 
 
 def _cg_epd(payoffs: np.ndarray, _ne: Profiles, _spec: None, _budget: Budget) -> Distribution:

@@ -79,8 +79,13 @@ def select_cg_ms(payoffs: np.ndarray, equilibria: list[MixedEquilibrium]) -> Mix
     )
 
 
-def cg_ms_joint(payoffs: np.ndarray, budget: Budget = UNLIMITED) -> np.ndarray:
-    """The joint distribution over profiles of the CG-MS equilibrium (:func:`select_cg_ms`).
+def cg_ms_joint(
+    payoffs: np.ndarray,
+    budget: Budget = UNLIMITED,
+    pure_ne: Sequence[tuple[int, ...]] | None = None,
+) -> np.ndarray:
+    """The joint distribution over profiles of the CG-MS equilibrium (:func:`select_cg_ms`)
+    (``pure_ne``: the game's pure equilibria, if the caller has them already).
 
     2x2 and 2x2x2 games stay on Python floats (an equilibrium is the tuple of P(action 0)) and
     skip :class:`MixedEquilibrium`: same choice, less numpy overhead. Other games are first
@@ -94,7 +99,7 @@ def cg_ms_joint(payoffs: np.ndarray, budget: Budget = UNLIMITED) -> np.ndarray:
             mixed_nash_cost_ms(shape), f"cg-ms's mixed-equilibrium search on a {size} game"
         )
         return select_cg_ms(payoffs, mixed_nash(payoffs, budget)).joint()
-    equilibria = binary_equilibria(payoffs)
+    equilibria = binary_equilibria(payoffs, pure_ne)
     best = _pick_cg_ms(
         equilibria,
         [sum(2 if 0.0 < p < 1.0 else 1 for p in eq) for eq in equilibria],

@@ -10,7 +10,7 @@ Player i's regret at ``p_i`` is ``(1 - p_i) D_i`` if ``D_i > 0``, else ``-p_i D_
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from itertools import product
 
 import numpy as np
@@ -24,14 +24,19 @@ Candidates = tuple[tuple[Gain, ...], list[tuple[float, ...]]]
 """Each player's gain and the unverified mixed candidates of a game."""
 
 
-def binary_equilibria(payoffs: np.ndarray) -> list[tuple[float, ...]]:
+def binary_equilibria(
+    payoffs: np.ndarray, pure_ne: Sequence[tuple[int, ...]] | None = None
+) -> list[tuple[float, ...]]:
     """Every NE of a 2x2 or 2x2x2 game as ``(p_0, ..., p_{n-1})``: pure ones first (in
-    lexicographic order), then the mixed ones, each verified and kept once."""
+    lexicographic order), then the mixed ones, each verified and kept once (``pure_ne``: the
+    game's pure equilibria, if the caller has them already)."""
     n = payoffs.shape[0]
     flat = payoffs.reshape(n, -1).tolist()
     shape = payoffs.shape[1:]
     found: Distinct[tuple[float, ...]] = Distinct()
-    for profile in pure_nash_on_lists(flat, shape):
+    if pure_ne is None:
+        pure_ne = pure_nash_on_lists(flat, shape)
+    for profile in pure_ne:
         pure = tuple(1.0 - a for a in profile)
         found.setdefault(pure, pure)  # 0.0 and 1.0 are their own 9-decimal keys
     gains, raw = _CANDIDATES[shape](flat)
@@ -74,22 +79,14 @@ def _two_player(flat: list[list[float]]) -> Candidates:
 def _three_player(flat: list[list[float]]) -> Candidates:
     """Gains and the mixed candidates of a 2x2x2 game: two players mixing, or all three."""
 
-    def coefficients(i: int) -> tuple[float, float, float, float]:
-        # D_i = c + b p_j + g p_k + e p_j p_k with j < k the other players.
-        j, k = (x for x in range(3) if x != i)
-        strides = (4, 2, 1)
-        d = [[0.0, 0.0], [0.0, 0.0]]
-        for aj, ak in product((0, 1), repeat=2):
-            base = aj * strides[j] + ak * strides[k]
-            d[aj][ak] = flat[i][base] - flat[i][base + strides[i]]
-        return (
-            d[1][1],
-            d[0][1] - d[1][1],
-            d[1][0] - d[1][1],
-            d[0][0] - d[0][1] - d[1][0] + d[1][1],
-        )
-
-    co = [coefficients(i) for i in range(3)]
+    co = []
+    for i, (b00, b01, b10, b11, stride) in enumerate(_GAIN_CELLS):
+        # D_i = c + b p_j + g p_k + e p_j p_k with j < k the other players; d_jk is i's gain
+        # from action 0 when j plays a_j and k plays a_k.
+        u = flat[i]
+        d00, d01 = u[b00] - u[b00 + stride], u[b01] - u[b01 + stride]
+        d10, d11 = u[b10] - u[b10 + stride], u[b11] - u[b11 + stride]
+        co.append((d11, d01 - d11, d10 - d11, d00 - d01 - d10 + d11))
     others = ((1, 2), (0, 2), (0, 1))
 
     def gain_of(i: int) -> Gain:
@@ -148,6 +145,21 @@ def _three_player(flat: list[list[float]]) -> Candidates:
                 raw.append((-(c2 + g2 * p1) / slope, p1, p2))
     return gains, raw
 
+
+def _gain_cells() -> tuple[tuple[int, int, int, int, int], ...]:
+    """Per player i of a 2x2x2 game: the flat index (C order) where i plays 0 while the other
+    two (j < k) play ``(a_j, a_k)`` = 00, 01, 10, 11, and i's stride (its action 1 is there
+    plus the stride)."""
+    strides = (4, 2, 1)
+    cells = []
+    for i in range(3):
+        j, k = (x for x in range(3) if x != i)
+        bases = [aj * strides[j] + ak * strides[k] for aj, ak in product((0, 1), repeat=2)]
+        cells.append((*bases, strides[i]))
+    return tuple(cells)
+
+
+_GAIN_CELLS = _gain_cells()
 
 _CANDIDATES: dict[tuple[int, ...], Callable[[list[list[float]]], Candidates]] = {
     (2, 2): _two_player,

@@ -74,16 +74,15 @@ def blocked(
     switch, end = lane_change_phases(params.lane_change_time, params.lane_change_profile)
     phases = ((switch, lane_change.entry_accel), (end - switch, lane_change.accel))
     target = frame.lane[0] + lane_change.lane_shift
-    beyond = target + lane_change.lane_shift
-    x0, v0, length0 = frame.x[0], frame.speed[0], frame.length[0]
+    lanes = (target, target + lane_change.lane_shift)  # the target lane and the one beyond
+    x, speed, length = frame.x, frame.speed, frame.length
+    x0, v0, length0 = x[0], speed[0], length[0]
     span = speed_span(v0, phases)
-    for j, (x, v, length, lane) in enumerate(
-        zip(frame.x, frame.speed, frame.length, frame.lane, strict=True)
-    ):
+    for j, lane in enumerate(frame.lane):
         if (
-            lane in (target, beyond)
-            and not out_of_reach(x - x0, v, span, reach := 0.5 * (length + length0))
-            and comes_beside(x - x0, v, v0, phases, reach)
+            lane in lanes  # most vehicles fail this: tested first
+            and not out_of_reach(x[j] - x0, speed[j], span, reach := 0.5 * (length[j] + length0))
+            and comes_beside(x[j] - x0, speed[j], v0, phases, reach)
             and (lane == target or _enters(state, frame, j, target, params, idm))
         ):
             return True
