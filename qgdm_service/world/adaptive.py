@@ -74,18 +74,21 @@ class Table:
 
     def context(self, scenario: str, u: np.ndarray) -> str:
         """The context key of a game of ``scenario`` with payoffs ``u`` (shape ``(n, k...)``)."""
-        u0 = u[0]
-        # bisect_right: numpy's searchsorted(side="right") on a tuple, a NaN past every edge.
-        buckets = ",".join(
-            f"{name}{bisect_right(edges, FEATURES[name](u0))}" for name, edges in self.edges.items()
-        )
-        return f"{shape_key(scenario, u)}:{buckets}"
+        return f"{shape_key(scenario, u)}:{self._buckets(u[0])}"
 
     def circuit(self, scenario: str, u: np.ndarray) -> CircuitSpec | None:
         """The circuit of this game: its context's, else its shape's default, else None (the
         paper's preset)."""
-        context = self.context(scenario, u)
-        return self.circuits.get(context if context in self.circuits else shape_key(scenario, u))
+        shape = shape_key(scenario, u)
+        context = f"{shape}:{self._buckets(u[0])}"
+        return self.circuits.get(context if context in self.circuits else shape)
+
+    def _buckets(self, u0: np.ndarray) -> str:
+        """The buckets part of a context key, from the ego's payoffs ``u0``."""
+        # bisect_right: numpy's searchsorted(side="right") on a tuple, a NaN past every edge.
+        return ",".join(
+            f"{name}{bisect_right(edges, FEATURES[name](u0))}" for name, edges in self.edges.items()
+        )
 
 
 def shape_key(scenario: str, u: np.ndarray) -> str:
