@@ -151,7 +151,7 @@ def _predict_pass(items: list[tuple[ScenarioGame, Params]], two_phase: bool) -> 
     )
     if _compiled is None:
         load_compiled()
-    g = Pass(two_phase, _compiled_traffic if _compiled else traffic_accels)
+    g = Pass(two_phase, _fastest_traffic if _compiled else traffic_accels)
     for game, game_params in items:
         g.add(game, game_params)
     if len(items) == 1:
@@ -231,6 +231,21 @@ def _compiled_pass(
         layout = g.layouts[0][0]
         return x, y, v, [_compiled.profile_safety(safety, layout.pairs, layout.rows, m)]
     return x, y, v, _between(safety, g)
+
+
+COMPILED_TRAFFIC_FROM = 2
+"""Frames with at least this many vehicles of traffic (not playing) brake them in the compiled
+loop, others in the Python loop, which costs less there. Measured on the examples' frames: the
+Python loop 1.4-1.6 µs with one vehicle of traffic or none, 4.4 with two that follow one
+another (its numpy power call), 9.3 with ten; the compiled call 3.1-3.4 µs whatever the frame.
+The two agree bit for bit."""
+
+
+def _fastest_traffic(frame: Frame, first: int, idm: IdmParams) -> list[float]:
+    """The traffic's accelerations from whichever loop costs less for this frame."""
+    if len(frame.ids) - first < COMPILED_TRAFFIC_FROM:
+        return traffic_accels(frame, first, idm)
+    return _compiled_traffic(frame, first, idm)
 
 
 def _compiled_traffic(frame: Frame, first: int, idm: IdmParams) -> list[float]:
