@@ -34,7 +34,11 @@ OTHER_CHECKOUT = """
 import json, sys, time
 from qgdm_service.world.handler import handle
 payloads = [p.encode() for p in json.loads(sys.stdin.readline())]
-print(json.dumps([handle(p)[1] for p in payloads]), flush=True)
+accepted = [handle(p)[1] for p in payloads]
+for payload in payloads:  # the same untimed warm-up as this side's
+    for _ in range(int(sys.argv[1])):
+        handle(payload)
+print(json.dumps(accepted), flush=True)
 clock, cpu = time.perf_counter_ns, time.thread_time_ns
 for line in sys.stdin:
     rows = []
@@ -48,8 +52,9 @@ for line in sys.stdin:
         rows.append([wall, used])
     print(json.dumps(rows), flush=True)
 """
-"""The other checkout's side of ``--against``: it reads the payloads, says which it accepts, then
-times a round of ``handle`` calls per row for each line it reads (ns, wall and thread CPU)."""
+"""The other checkout's side of ``--against``: it reads the payloads, warms up on each as this
+side does (``argv[1]`` calls), says which it accepts, then times a round of ``handle`` calls per
+row for each line it reads (ns, wall and thread CPU)."""
 
 
 def payloads(method: str) -> dict[str, bytes]:
@@ -87,10 +92,10 @@ def time_handle(payload: bytes, calls: int) -> np.ndarray:
 class OtherCheckout:
     """The code of another checkout, timing the same payloads in a subprocess of its own."""
 
-    def __init__(self, checkout: Path, payloads: list[bytes]) -> None:
+    def __init__(self, checkout: Path, payloads: list[bytes], warmup: int) -> None:
         env = {**os.environ, "PYTHONPATH": str(checkout.resolve())}
         self.process = subprocess.Popen(
-            [sys.executable, "-c", OTHER_CHECKOUT],
+            [sys.executable, "-c", OTHER_CHECKOUT, str(warmup)],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             text=True,
@@ -163,7 +168,11 @@ def main(argv: list[str]) -> int:
     for _name, _method, payload in rows:
         time_handle(payload, args.warmup)
     per_round = max(1, args.repeat // args.rounds)
-    other = None if args.against is None else OtherCheckout(args.against, [p for *_, p in rows])
+    other = (
+        None
+        if args.against is None
+        else OtherCheckout(args.against, [p for *_, p in rows], args.warmup)
+    )
     samples, other_samples = [], []
     try:
         if other is not None:
