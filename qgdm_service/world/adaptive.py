@@ -16,7 +16,7 @@ import json
 from bisect import bisect_right
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from itertools import pairwise
 from pathlib import Path
 
@@ -80,8 +80,15 @@ class Table:
         """The circuit of this game: its context's, else its shape's default, else None (the
         paper's preset)."""
         shape = shape_key(scenario, u)
+        if shape not in self._with_exceptions:  # no context of this shape has its own circuit
+            return self.circuits.get(shape)
         context = f"{shape}:{self._buckets(u[0])}"
         return self.circuits.get(context if context in self.circuits else shape)
+
+    @cached_property
+    def _with_exceptions(self) -> frozenset[str]:
+        """The shape keys some of whose contexts have a circuit of their own."""
+        return frozenset(key.rpartition(":")[0] for key in self.circuits if key.count(":") == 2)
 
     def _buckets(self, u0: np.ndarray) -> str:
         """The buckets part of a context key, from the ego's payoffs ``u0``."""
