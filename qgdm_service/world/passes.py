@@ -109,8 +109,6 @@ class Pass:
 
     def row_ring(self) -> np.ndarray:
         """Per row, whether it is of a roundabout's game (whose approach road joins the ring)."""
-        if len(self.ring) == 1:
-            return np.full(self.row_count, self.ring[0])
         return np.repeat(self.ring, [len(layout.source_list) for layout, *_ in self.layouts])
 
     def joined(self, part: str) -> np.ndarray:
