@@ -12,8 +12,9 @@ import msgspec
 import numpy as np
 import pytest
 
+from qgdm_service.engine import Budget
 from qgdm_service.world import prediction
-from qgdm_service.world.decide import decide, decide_many
+from qgdm_service.world.decide import COST_LIMIT_MS, decide, decide_many
 from qgdm_service.world.errors import WorldError
 from qgdm_service.world.games.registry import build_game
 from qgdm_service.world.methods import METHODS
@@ -85,16 +86,24 @@ def comparable(outcome: DecisionMsg | Exception) -> object:
     return json.dumps(out)  # floats by their shortest repr: equal strings, equal bits
 
 
+def unhurried() -> Budget:
+    """The service's cost limit without its 0.2 s deadline: this batch of 141 searches takes
+    about 15 ms, but a pause of the test process once stopped cg-ms's 56th search at the shared
+    deadline in CI (a full garbage collection of a process that imported what the suite imports
+    takes 110-120 ms here; the machine's other jobs add theirs)."""
+    return Budget(60.0, COST_LIMIT_MS)
+
+
 @pytest.mark.parametrize("method", [m for m in METHODS if m != "cg-qre"])
 def test_decide_many_decides_each_state_as_decide_does(method):
     states = [msgspec.structs.replace(s, method=method) for s in STATES]
     alone = []
     for state in states:
         try:
-            alone.append(comparable(decide(state)))
+            alone.append(comparable(decide(state, unhurried())))
         except Exception as exc:
             alone.append(comparable(exc))
-    together = decide_many(states)
+    together = decide_many(states, unhurried())
     assert [comparable(o) for o in together] == alone
     assert all(o.elapsed_us > 0 for o in together if isinstance(o, DecisionMsg))
 
