@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import itertools
 import math
+from time import perf_counter
+from types import ModuleType
 
 import numpy as np
 
@@ -267,9 +269,53 @@ def logit_qre(
         game = _PairGame(payoffs)
     elif payoffs.shape == (3, 2, 2, 2):
         game = _TripleGame(payoffs)
+        if _compiled is None:
+            load_compiled()
+        if _compiled:
+            return [np.array(s) for s in game.strategies(_compiled_branch_point(game, lam, budget))]
     else:
         game = _BinaryGame(payoffs) if all(k == 2 for k in shape) else _Game(payoffs)
     return [np.array(s) for s in game.strategies(_branch_point(game, lam, budget))]
+
+
+_compiled: ModuleType | bool | None = None
+"""The compiled continuation (:mod:`.qre_kernels`) once loaded, False without numba, None: not
+looked for yet."""
+
+
+def load_compiled() -> float:
+    """Load the compiled continuation of 2x2x2 games (:mod:`.qre_kernels`) if numba is
+    installed and this process has not yet; the seconds it took, 0 once done (a caller keeps it
+    out of a request's time, as :func:`qgdm_service.world.decide.decide` does)."""
+    global _compiled
+    if _compiled is not None:
+        return 0.0
+    started = perf_counter()
+    try:
+        from . import qre_kernels
+    except ImportError:  # no numba: the Python continuation
+        _compiled = False
+    else:
+        _compiled = qre_kernels
+    return perf_counter() - started
+
+
+def _compiled_branch_point(game: _TripleGame, end: float, budget: Budget) -> list[float]:
+    """:func:`_branch_point` of a 2x2x2 game from the compiled loop, to the same bits (the
+    budget checked before and after: the loop takes some 30 µs)."""
+    assert isinstance(_compiled, ModuleType), "load_compiled() first"
+    budget.check()
+    status, y = _compiled.triple_branch(
+        np.array(game.forms, dtype=np.float64), end, TOL, _TRACE_TOL, _MAX_STEPS,
+        _MAX_CORRECTIONS, _MIN_STEP, _FIRST_STEP, _MAX_STEP, _MAX_ACCEL, _MAX_DIST,
+        _MAX_CONTRACTION,
+    )  # fmt: skip
+    budget.check()
+    if status == _compiled.SINGULAR_TANGENT:
+        raise np.linalg.LinAlgError("singular")
+    if status != _compiled.TRACED:
+        raise GameError(f"qre: the principal branch did not reach lambda = {end}")
+    return y.tolist()
 
 
 def _branch_point(

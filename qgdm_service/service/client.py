@@ -29,8 +29,8 @@ import msgspec
 import zenoh
 
 from ..world.codec import decode_error, encode
+from ..world.decide import load_kernels
 from ..world.handler import handle
-from ..world.prediction import load_compiled
 from ..world.schema import MAX_PAYLOAD_BYTES, DecisionMsg, ErrorMsg, WorldState
 from . import log
 from .batching import Outcome, Query, batch_ids, plan, read_reply, refuses_batches
@@ -93,7 +93,7 @@ class InProcessClient:
 
     def __init__(self) -> None:
         self._ids = batch_ids()
-        load_compiled()  # now rather than in the first decision's round trip
+        load_kernels()  # now rather than in the first decision's round trip
 
     def __enter__(self) -> InProcessClient:
         return self

@@ -26,8 +26,8 @@ from types import FrameType
 import zenoh
 
 from ..world.codec import decode_error, encode
+from ..world.decide import load_kernels
 from ..world.handler import Handled, respond
-from ..world.prediction import load_compiled
 from ..world.schema import BATCH_SCHEMA, WORLD_SCHEMA, ErrorMsg
 from . import log
 from .transport import Keys, open_session
@@ -255,7 +255,7 @@ def serve(
     session = open_session(config)
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        load_compiled()  # before the first request, which must not wait for it
+        load_kernels()  # before the first request, which must not wait for it
         # What is alive once started (modules, tables, the session) stays so: kept out of the
         # collector's passes, and those made rarer (a batch's games are short-lived and
         # acyclic: the reference counts free them).

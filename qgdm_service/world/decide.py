@@ -27,6 +27,7 @@ from time import perf_counter_ns
 import numpy as np
 
 from ..engine import Budget, BudgetExceeded, Game, GameError, solve
+from ..engine.qre import load_compiled as load_qre_kernels
 from .adaptive import BASE_METHOD, shipped_table
 from .baselines import BASELINES, SCORED_BASELINES
 from .errors import QUOTED_MESSAGE_LIMIT, WorldError, clip
@@ -96,10 +97,17 @@ def decide_many(
     return [s if isinstance(s, Exception) else _finish(s, budget) for s in staged]
 
 
+def load_kernels() -> float:
+    """Load every compiled loop a decision may use (the ``fast`` extra: the payoff pass's,
+    :mod:`.kernels`, and the engine's QRE continuation, :mod:`..engine.qre_kernels`) if numba
+    is installed and this process has not yet; the seconds it took, 0 once done."""
+    return load_compiled() + load_qre_kernels()
+
+
 def _ready(budget: Budget | None) -> Budget:
     """``budget`` (default: a new :func:`request_budget`) once the compiled loops are
     loaded: a one-time cost per process, no request's own time or budget."""
-    loading = load_compiled()
+    loading = load_kernels()
     if budget is None:
         return request_budget()
     budget.exclude(loading)

@@ -1,4 +1,5 @@
-"""The logit QRE of cg-qre: a fixed point of the logit response, Gambit's principal branch."""
+"""The logit QRE of cg-qre: a fixed point of the logit response, Gambit's principal branch; with
+numba, 2x2x2 games traced by a compiled loop to the same bits."""
 
 from __future__ import annotations
 
@@ -9,8 +10,8 @@ import pygambit as gbt
 import pytest
 from pygambit import qre as gambit_qre
 
-from qgdm_service.engine import Game, GameError, solve
-from qgdm_service.engine.budget import Budget, BudgetExceeded
+from qgdm_service.engine import Game, GameError, qre, solve
+from qgdm_service.engine.budget import UNLIMITED, Budget, BudgetExceeded
 from qgdm_service.engine.qre import QRE_LAMBDA, logit_qre, qre_joint
 
 SHAPES = [(2, 2), (2, 2, 2), (3, 3), (3, 2), (2, 3, 2), (2, 2, 2, 2)]
@@ -123,3 +124,52 @@ def test_cg_qre_decides_by_the_qre_at_step_3():
     eu = (joint * np.array(u)[0]).sum(axis=1)
     np.testing.assert_allclose(d.expected_utility, eu, atol=1e-12)
     assert d.action == int(np.argmax(eu))
+
+
+# The compiled continuation of 2x2x2 games (the ``fast`` extra, numba): the Python one's bits.
+
+
+def _games() -> list[np.ndarray]:
+    """Random 2x2x2 games (a third with payoffs on a grid of quarters: ties, flat gains), and the
+    roundabout-3p games whose branch folds."""
+    rng = np.random.default_rng(11)
+    games = [rng.random((3, 2, 2, 2)) for _ in range(300)]
+    games += [np.round(rng.random((3, 2, 2, 2)) * 4) / 4 for _ in range(150)]
+    return games + [np.array(u) for u in ROAD_FOLDS if np.shape(u) == (3, 2, 2, 2)]
+
+
+def _traced(game: qre._TripleGame, lam: float, compiled: bool) -> tuple[object, bytes]:
+    """The branch's point at ``lam`` (as bytes), or the error's type."""
+    branch = qre._compiled_branch_point if compiled else qre._branch_point
+    try:
+        return None, np.array(branch(game, lam, UNLIMITED)).tobytes()
+    except (GameError, np.linalg.LinAlgError) as exc:
+        return type(exc), b""
+
+
+@pytest.mark.parametrize("lam", [0.5, 3.0, qre.QRE_LAMBDA, 30.0])
+def test_the_compiled_branch_is_the_python_one_bit_for_bit(lam):
+    pytest.importorskip("numba")
+    qre.load_compiled()
+    assert qre._compiled, "numba is installed: the compiled continuation loads"
+    differ = []
+    for index, u in enumerate(_games()):
+        game = qre._TripleGame(u)
+        if _traced(game, lam, compiled=True) != _traced(game, lam, compiled=False):
+            differ.append(index)
+    assert not differ, f"{len(differ)} traces differ, first {differ[:5]}"
+
+
+def test_cg_qre_traces_3_player_games_compiled_and_keeps_the_budget(monkeypatch):
+    pytest.importorskip("numba")
+    u = np.array(ROAD_FOLDS[0])
+    assert qre.unique_triple(u, qre.QRE_LAMBDA) is None  # so logit_qre traces it
+    qre.load_compiled()
+    calls = []
+    real = qre._compiled_branch_point
+    monkeypatch.setattr(qre, "_compiled_branch_point", lambda *a: calls.append(1) or real(*a))
+    python = qre._branch_point(qre._TripleGame(u), qre.QRE_LAMBDA, UNLIMITED)
+    sigma = qre.logit_qre(u)
+    assert calls and [s[1] for s in sigma] == [qre.sigmoid(y) for y in python]
+    with pytest.raises(BudgetExceeded):
+        qre.logit_qre(u, budget=Budget(seconds=1e-9))
