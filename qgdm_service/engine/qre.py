@@ -11,7 +11,9 @@ pseudo-arclength continuation from ``lam = 0``, so the answer is unique and dete
 The continuation costs 30-45 Newton evaluations. Most games met on the road have one QRE at
 ``lam``, which is then the branch's point: for 2x2 and 2x2x2 games :func:`logit_qre` first
 tries to prove that (:mod:`.qre_unique`) and, where it can, solves for that point directly, in
-microseconds; where it cannot (several QREs, or a bound too weak) it traces the branch.
+microseconds; where it cannot (several QREs, or a bound too weak) it traces the branch. With
+numba installed (the ``fast`` extra), a 2x2x2 game's uniqueness test and continuation run as
+compiled loops (:mod:`.qre_kernels`) to the same bits, some 45 times faster.
 """
 
 from __future__ import annotations
@@ -25,7 +27,15 @@ import numpy as np
 
 from .budget import UNLIMITED, Budget
 from .game import GameError
-from .qre_unique import TOL, sigmoid, solve, triple_forms, unique_pair, unique_triple
+from .qre_unique import (
+    TOL,
+    Form,
+    sigmoid,
+    solve,
+    triple_forms,
+    unique_pair,
+    unique_triple,
+)
 
 QRE_LAMBDA = 10.0
 """The rationality of ``cg-qre``, per unit of payoff (the driving payoffs lie in [0, 1]).
@@ -216,8 +226,8 @@ class _TripleGame:
 
     __slots__ = ("forms", "m")
 
-    def __init__(self, payoffs: np.ndarray) -> None:
-        self.forms = triple_forms(payoffs)
+    def __init__(self, payoffs: np.ndarray, forms: list[Form] | None = None) -> None:
+        self.forms = triple_forms(payoffs) if forms is None else forms
         self.m = 3
 
     def strategies(self, y: list[float]) -> list[list[float]]:
@@ -261,16 +271,17 @@ def logit_qre(
         if found is not None:
             return [np.array(s) for s in found]
     if payoffs.shape == (3, 2, 2, 2):
-        found = unique_triple(payoffs, lam)
+        if _compiled is None:
+            load_compiled()
+        forms = triple_forms(payoffs)
+        found = unique_triple(payoffs, lam, _compiled or None, forms)
         if found is not None:
             return [np.array(s) for s in found]
     shape = payoffs.shape[1:]
     if payoffs.shape == (2, 2, 2):
         game = _PairGame(payoffs)
     elif payoffs.shape == (3, 2, 2, 2):
-        game = _TripleGame(payoffs)
-        if _compiled is None:
-            load_compiled()
+        game = _TripleGame(payoffs, forms)
         if _compiled:
             return [np.array(s) for s in game.strategies(_compiled_branch_point(game, lam, budget))]
     else:

@@ -18,9 +18,12 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["TRACED", "triple_branch"]
+__all__ = ["TRACED", "triple_branch", "unique_triple_point"]
 
 TRACED, NOT_REACHED, SINGULAR_TANGENT = 0, 1, 2
+PROVEN, UNPROVEN = 0, 1
+""":func:`unique_triple_point`'s status: one QRE, solved (its log-odds and box); or no proof
+(several QREs, a bound too weak, or Newton failed)."""
 """:func:`triple_branch`'s status: the point at ``end``; the branch did not reach it (the
 step shrank below its minimum, or too many steps); a tangent's system was singular."""
 
@@ -36,6 +39,19 @@ _BRANCH = numba.types.Tuple((numba.int64, numba.float64[::1]))(
     numba.float64,
     numba.float64,
     numba.float64,
+    numba.float64,
+)
+
+
+_UNIQUE = numba.types.Tuple(
+    (numba.int64, numba.float64[::1], numba.float64[::1], numba.float64[::1])
+)(
+    numba.float64[:, ::1],
+    numba.float64,
+    numba.int64,
+    numba.float64,
+    numba.float64,
+    numba.int64,
     numba.float64,
 )
 
@@ -229,3 +245,127 @@ def triple_branch(
         z[:] = trial
         step = _smaller(step / _larger(decel, 1.0 / max_accel), max_step)
     return NOT_REACHED, z[:3].copy()
+
+
+@numba.njit(cache=True)
+def _peak(low, high):
+    """:func:`.qre_unique._peak`: the largest ``q (1 - q)`` for ``q`` in ``[low, high]``."""
+    if low <= 0.5 <= high:
+        return 0.25
+    return _larger(low * (1.0 - low), high * (1.0 - high))
+
+
+@numba.njit(cache=True)
+def _contracts(bound):
+    """:func:`.qre_unique._contracts`, ``bound``: rows ``(i, j, k, M_ij, M_ik)``."""
+    x = np.ones(3)
+    mx = np.empty(3)
+    for _ in range(4):
+        mx[:] = 0.0
+        for r in range(3):
+            i, j, k = int(bound[r, 0]), int(bound[r, 1]), int(bound[r, 2])
+            mx[i] = bound[r, 3] * x[j] + bound[r, 4] * x[k]
+        if mx[0] < x[0] and mx[1] < x[1] and mx[2] < x[2]:
+            return True
+        top = mx[0]
+        for r in range(1, 3):
+            top = _larger(top, mx[r])
+        for r in range(3):
+            x[r] = _larger(mx[r] / top, 1e-12)
+    return False
+
+
+@numba.njit(cache=True)
+def _solve3(a, b, x):
+    """:func:`.qre_unique._solve3` into ``x``; False if ``a`` is singular."""
+    a00, a01, a02 = a[0, 0], a[0, 1], a[0, 2]
+    a10, a11, a12 = a[1, 0], a[1, 1], a[1, 2]
+    a20, a21, a22 = a[2, 0], a[2, 1], a[2, 2]
+    b0, b1, b2 = b[0], b[1], b[2]
+    m0, m1, m2 = a11 * a22 - a12 * a21, a10 * a22 - a12 * a20, a10 * a21 - a11 * a20
+    det = a00 * m0 - a01 * m1 + a02 * m2
+    if abs(det) < 1e-300:
+        return False
+    x0 = b0 * m0 - a01 * (b1 * a22 - a12 * b2) + a02 * (b1 * a21 - a11 * b2)
+    x1 = a00 * (b1 * a22 - a12 * b2) - b0 * m1 + a02 * (a10 * b2 - b1 * a20)
+    x2 = a00 * (a11 * b2 - b1 * a21) - a01 * (a10 * b2 - b1 * a20) + b0 * m2
+    x[0], x[1], x[2] = x0 / det, x1 / det, x2 / det
+    return True
+
+
+@numba.njit(cache=True)
+def _logit(p):
+    """:func:`.qre_unique._logit`: the log-odds of ``p``, clipped away from 0 and 1."""
+    p = _smaller(_larger(p, 1e-300), 1.0 - 1e-16)
+    return math.log(p) - math.log1p(-p)
+
+
+@numba.njit(_UNIQUE, cache=True)
+def unique_triple_point(forms, lam, sweeps, stall, slack, root_steps, tol):
+    """:func:`.qre_unique.unique_triple` up to its answer: :data:`PROVEN` with the QRE's
+    log-odds and the box ``lo``, ``hi`` that holds every QRE (the caller checks the point is
+    in it and forms the strategies), else :data:`UNPROVEN`."""
+    lo, hi = np.zeros(3), np.ones(3)
+    y = np.zeros(3)
+    for f in range(3):
+        if not math.isfinite(0.0 + forms[f, 3] + forms[f, 4] + forms[f, 5] + forms[f, 6]):
+            return UNPROVEN, y, lo, hi
+    bound = np.empty((3, 5))
+    values = np.empty(4)
+    width = 3.0
+    proven = False
+    for _ in range(sweeps):
+        for f in range(3):
+            i, j, k = int(forms[f, 0]), int(forms[f, 1]), int(forms[f, 2])
+            c, cj, ck, cjk = forms[f, 3], forms[f, 4], forms[f, 5], forms[f, 6]
+            n = 0
+            for pj in (lo[j], hi[j]):
+                for pk in (lo[k], hi[k]):
+                    values[n] = c + cj * pj + ck * pk + cjk * pj * pk
+                    n += 1
+            least, most = values[0], values[0]
+            for n in range(1, 4):
+                least = _smaller(least, values[n])
+                most = _larger(most, values[n])
+            low, high = _sigmoid(lam * least), _sigmoid(lam * most)
+            lo[i], hi[i] = _larger(lo[i], low - slack), _smaller(hi[i], high + slack)
+            slope = lam * _peak(low, high)
+            bound[f, 0], bound[f, 1], bound[f, 2] = i, j, k
+            bound[f, 3] = slope * _larger(abs(cj + cjk * lo[k]), abs(cj + cjk * hi[k]))
+            bound[f, 4] = slope * _larger(abs(ck + cjk * lo[j]), abs(ck + cjk * hi[j]))
+        if _contracts(bound):
+            proven = True
+            break
+        shrunk = (0.0 + hi[0] + hi[1] + hi[2]) - (0.0 + lo[0] + lo[1] + lo[2])
+        if shrunk > stall * width:
+            return UNPROVEN, y, lo, hi
+        width = shrunk
+    if not proven:
+        return UNPROVEN, y, lo, hi
+    # Newton on y_i = lam D_i(p) from the box's centre (qre_unique._triple_newton).
+    for r in range(3):
+        y[r] = _logit(0.5 * (lo[r] + hi[r]))
+    p, slope3, h, rhs, delta = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    jac = np.empty((3, 3))
+    for _ in range(root_steps):
+        for r in range(3):
+            p[r] = _sigmoid(y[r])
+            slope3[r] = p[r] * (1.0 - p[r])
+        for r in range(3):
+            for c in range(3):
+                jac[r, c] = 1.0 if r == c else 0.0
+        for f in range(3):
+            i, j, k = int(forms[f, 0]), int(forms[f, 1]), int(forms[f, 2])
+            c, cj, ck, cjk = forms[f, 3], forms[f, 4], forms[f, 5], forms[f, 6]
+            h[i] = y[i] - lam * (c + cj * p[j] + ck * p[k] + cjk * p[j] * p[k])
+            jac[i, j] = -lam * (cj + cjk * p[k]) * slope3[j]
+            jac[i, k] = -lam * (ck + cjk * p[j]) * slope3[k]
+        for r in range(3):
+            rhs[r] = -h[r]
+        if not _solve3(jac, rhs, delta):
+            return UNPROVEN, y, lo, hi
+        for r in range(3):
+            y[r] = y[r] + delta[r]
+        if _norm(delta) < tol:
+            return PROVEN, y, lo, hi
+    return UNPROVEN, y, lo, hi

@@ -12,6 +12,7 @@ player i's expected payoff advantage of action 1 (as in :mod:`.qre`).
 from __future__ import annotations
 
 import math
+from types import ModuleType
 
 import numpy as np
 
@@ -214,7 +215,12 @@ def triple_forms(payoffs: np.ndarray) -> list[Form]:
     ]
 
 
-def unique_triple(payoffs: np.ndarray, lam: float) -> list[list[float]] | None:
+def unique_triple(
+    payoffs: np.ndarray,
+    lam: float,
+    kernels: ModuleType | None = None,
+    forms: list[Form] | None = None,
+) -> list[list[float]] | None:
     """The strategies of a 2x2x2 game's logit QRE at ``lam`` if it is provably the only one,
     else None.
 
@@ -225,8 +231,19 @@ def unique_triple(payoffs: np.ndarray, lam: float) -> list[list[float]] | None:
     radius below 1), ``T`` is a contraction there (in a weighted max-norm): one fixed point,
     the game's only QRE at ``lam`` and so the principal branch's point. Newton from the box's
     centre then solves it to 1e-12.
+
+    ``kernels``: the compiled loops (:mod:`.qre_kernels`), which run the sweeps and Newton to
+    the same bits; ``forms``: the game's :func:`triple_forms`, if the caller has them.
     """
-    forms = triple_forms(payoffs)
+    if forms is None:
+        forms = triple_forms(payoffs)
+    if kernels is not None:
+        status, y, lo, hi = kernels.unique_triple_point(
+            np.array(forms, dtype=np.float64), lam, _TRIPLE_SWEEPS, _TRIPLE_STALL, _SLACK,
+            _ROOT_STEPS, TOL,
+        )  # fmt: skip
+        proven = status == kernels.PROVEN
+        return _strategies_in(y.tolist(), lo.tolist(), hi.tolist()) if proven else None
     if not all(math.isfinite(sum(form[3:])) for form in forms):
         return None
     lo, hi = [0.0, 0.0, 0.0], [1.0, 1.0, 1.0]
@@ -298,12 +315,17 @@ def _triple_newton(
             return None
         y = [yi + di for yi, di in zip(y, delta, strict=True)]
         if math.sqrt(sum(v * v for v in delta)) < TOL:
-            inside = all(
-                low - 1e-9 <= sigmoid(v) <= high + 1e-9
-                for v, low, high in zip(y, lo, hi, strict=True)
-            )
-            return [[sigmoid(-v), sigmoid(v)] for v in y] if inside else None
+            return _strategies_in(y, lo, hi)
     return None
+
+
+def _strategies_in(y: list[float], lo: list[float], hi: list[float]) -> list[list[float]] | None:
+    """The strategies of the log-odds ``y`` Newton ended at, if they lie in the box that holds
+    every QRE (else it found another point: None)."""
+    inside = all(
+        low - 1e-9 <= sigmoid(v) <= high + 1e-9 for v, low, high in zip(y, lo, hi, strict=True)
+    )
+    return [[sigmoid(-v), sigmoid(v)] for v in y] if inside else None
 
 
 def _logit(p: float) -> float:

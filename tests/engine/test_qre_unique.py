@@ -123,3 +123,28 @@ def test_a_game_that_is_not_finite_is_left_to_the_tracer():
         assert direct(u, QRE_LAMBDA) is None
         with pytest.raises(GameError, match="principal branch"):
             logit_qre(u, QRE_LAMBDA)
+
+
+@pytest.mark.parametrize("lam", [0.5, 3.0, QRE_LAMBDA, 30.0])
+def test_the_compiled_uniqueness_test_answers_as_the_python_one_bit_for_bit(lam):
+    """The ``fast`` extra's sweeps, contraction bound and Newton (``qre_kernels``): the same
+    answer, proven or not, to the same bits, on random games (a third on a grid of quarters,
+    some with gains too small to matter) and the all-NaN one."""
+    pytest.importorskip("numba")
+    from qgdm_service.engine import qre
+
+    qre.load_compiled()
+    assert qre._compiled, "numba is installed: the compiled loops load"
+    rng = np.random.default_rng(17)
+    games = [rng.random((3, 2, 2, 2)) for _ in range(400)]
+    games += [np.round(rng.random((3, 2, 2, 2)) * 4) / 4 for _ in range(200)]
+    games += [0.05 * rng.random((3, 2, 2, 2)) for _ in range(100)]
+    games.append(np.full((3, 2, 2, 2), np.nan))
+    answers = {True: [], False: []}
+    for compiled in (True, False):
+        kernels = qre._compiled if compiled else None
+        for u in games:
+            found = unique_triple(u, lam, kernels)
+            answers[compiled].append(None if found is None else np.array(found).tobytes())
+    assert answers[True] == answers[False]
+    assert 0 < sum(a is not None for a in answers[True]) < len(games)
