@@ -271,8 +271,8 @@ def logit_qre(
         if found is not None:
             return [np.array(s) for s in found]
     if payoffs.shape == (3, 2, 2, 2):
-        if _compiled is None:
-            load_compiled()
+        if _compiled is None:  # a one-time cost, not this computation's (decide loads it first)
+            budget.exclude(load_compiled())
         forms = triple_forms(payoffs)
         found = unique_triple(payoffs, lam, _compiled or None, forms)
         if found is not None:
