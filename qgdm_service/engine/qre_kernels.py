@@ -342,27 +342,19 @@ def unique_triple_point(forms, lam, sweeps, stall, slack, root_steps, tol):
         width = shrunk
     if not proven:
         return UNPROVEN, y, lo, hi
-    # Newton on y_i = lam D_i(p) from the box's centre (qre_unique._triple_newton).
+    # Newton on y_i = lam D_i(p) from the box's centre (qre_unique._triple_newton: the same
+    # system as the tracer's, at the fixed lam).
     for r in range(3):
         y[r] = _logit(0.5 * (lo[r] + hi[r]))
-    p, slope3, h, rhs, delta = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    jac = np.empty((3, 3))
+    z, h, d, rhs, delta = np.empty(4), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    jacobian = np.empty((4, 4))
+    z[3] = lam
     for _ in range(root_steps):
-        for r in range(3):
-            p[r] = _sigmoid(y[r])
-            slope3[r] = p[r] * (1.0 - p[r])
-        for r in range(3):
-            for c in range(3):
-                jac[r, c] = 1.0 if r == c else 0.0
-        for f in range(3):
-            i, j, k = int(forms[f, 0]), int(forms[f, 1]), int(forms[f, 2])
-            c, cj, ck, cjk = forms[f, 3], forms[f, 4], forms[f, 5], forms[f, 6]
-            h[i] = y[i] - lam * (c + cj * p[j] + ck * p[k] + cjk * p[j] * p[k])
-            jac[i, j] = -lam * (cj + cjk * p[k]) * slope3[j]
-            jac[i, k] = -lam * (ck + cjk * p[j]) * slope3[k]
+        z[:3] = y
+        _system(forms, z, h, jacobian, d)
         for r in range(3):
             rhs[r] = -h[r]
-        if not _solve3(jac, rhs, delta):
+        if not _solve3(jacobian, rhs, delta):
             return UNPROVEN, y, lo, hi
         for r in range(3):
             y[r] = y[r] + delta[r]
