@@ -277,13 +277,12 @@ def logit_qre(
         found = unique_triple(payoffs, lam, _compiled or None, forms)
         if found is not None:
             return [np.array(s) for s in found]
+        triple = _TripleGame(payoffs, forms)
+        trace = _compiled_branch_point if _compiled else _branch_point
+        return [np.array(s) for s in triple.strategies(trace(triple, lam, budget))]
     shape = payoffs.shape[1:]
     if payoffs.shape == (2, 2, 2):
         game = _PairGame(payoffs)
-    elif payoffs.shape == (3, 2, 2, 2):
-        game = _TripleGame(payoffs, forms)
-        if _compiled:
-            return [np.array(s) for s in game.strategies(_compiled_branch_point(game, lam, budget))]
     else:
         game = _BinaryGame(payoffs) if all(k == 2 for k in shape) else _Game(payoffs)
     return [np.array(s) for s in game.strategies(_branch_point(game, lam, budget))]

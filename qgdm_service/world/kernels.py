@@ -164,7 +164,7 @@ def pair_ratios(x, y, v, length, width, lane, shift, games, constants, during):
                 p = pair + row * m + player
                 half_length = 0.5 * (length[j] + length[i])
                 half_width = 0.5 * (width[j] + width[i])
-                # i's target lane is lane[i] + shift[i] (as Pass.row_targets says)
+                # i's target lane is lane[i] + shift[i] (as Pass.targets says)
                 changing = shift[i] != 0.0 and lane[j] == lane[i] + shift[i]
                 near = False
                 before = x[0, j] - x[0, i]

@@ -14,7 +14,7 @@ import numpy as np
 from .frame import Frame
 from .games.base import ScenarioGame
 from .layout import Layout, end_to_end, layout_of
-from .models.idm import resolved_idm, traffic_accels
+from .models.idm import resolved_idm
 from .params import IdmParams, Params
 
 Traffic = Callable[[Frame, int, IdmParams], list[float]]
@@ -40,7 +40,6 @@ class Pass:
         "pair_count",
         "pair_rows",
         "player_count",
-        "ring",
         "row_count",
         "row_shifts",
         "start_speed",
@@ -48,10 +47,11 @@ class Pass:
         "two_phase",
     )  # fmt: skip
 
-    def __init__(self, two_phase: bool, traffic: Traffic = traffic_accels) -> None:
+    def __init__(self, two_phase: bool, traffic: Traffic) -> None:
         self.two_phase = two_phase
         self.traffic = traffic
-        """How the traffic's accelerations are computed (the reference, or the compiled loop)."""
+        """How the traffic's accelerations are computed (:func:`.models.idm.traffic_accels`, or
+        the compiled loop)."""
         self.layouts: list[tuple[Layout, int, int]] = []
         """Each game's layout, its first pair and first player row in the pass."""
         self.frames: list[np.ndarray] = []
@@ -60,7 +60,6 @@ class Pass:
         self.lateral: list[float] = []
         self.start_speed: list[float] = []
         self.row_shifts: list[int] = []
-        self.ring: list[bool] = []
         self.constants: list[tuple[float, float, float]] = []
         """Per game: safe headway, safe gap, ttc_ref."""
         self.keys: list[tuple[tuple[int, ...], int]] = []
@@ -103,13 +102,17 @@ class Pass:
         self.row_shifts += shifts + [0] * (count - m)
         self.lateral += [shift * f.lane_width for shift in shifts] + [0.0] * (count - m)
         self.frames.append(f.columns)
-        self.ring.append(ring)
         safe_gap = max(params.safe_gap, MIN_SAFE_GAP)
         self.constants.append((params.safe_headway, safe_gap, params.ttc_ref))
 
+    @property
+    def ring(self) -> list[bool]:
+        """Per game, whether it is a roundabout's (whose approach road joins the ring)."""
+        return [game[4] for game in self.games]
+
     def row_ring(self) -> np.ndarray:
-        """Per row, whether it is of a roundabout's game (whose approach road joins the ring)."""
-        return np.repeat(self.ring, [len(layout.source_list) for layout, *_ in self.layouts])
+        """Per row, whether it is of a roundabout's game."""
+        return np.repeat(self.ring, [game[1] for game in self.games])
 
     def joined(self, part: str) -> np.ndarray:
         """Layout array ``part`` of every game, end to end, in the pass's numbers."""
@@ -149,18 +152,14 @@ class Pass:
             return getattr(self.layouts[0][0], part)
         return self.joined(part)
 
-    def row_targets(self, lane: np.ndarray) -> np.ndarray:
-        """Per row, the lane it moves to: a player row's lane plus its lane change, NaN if it
-        keeps its lane (every other vehicle does); ``lane``: each row's lane."""
+    def targets(self, lane: np.ndarray) -> Any:
+        """The lane each player row moves to (its lane plus its lane change), NaN if it keeps
+        its lane, of every pair's player row i (broadcast or taken as :meth:`sides`); ``lane``:
+        each row's lane."""
         lanes = lane.tolist()
-        return np.array(
+        target = np.array(
             [lanes[k] + shift if shift else math.nan for k, shift in enumerate(self.row_shifts)]
         )
-
-    def targets(self, lane: np.ndarray) -> Any:
-        """The lane each player row moves to, NaN if it keeps its lane, of every pair's player
-        row i (broadcast or taken as :meth:`sides`); ``lane``: each row's lane."""
-        target = self.row_targets(lane)
         if self.alone:
             return target[: self.alone]
         assert self.pair_rows is not None, "prepare_pairs() first"
