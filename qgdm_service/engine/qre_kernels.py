@@ -76,12 +76,11 @@ def _smaller(a, b):
 
 
 @numba.njit(cache=True)
-def _system(forms, z, h, jacobian, d):
+def _system(forms, z, h, jacobian, d, p, slope):
     """:meth:`.qre._TripleGame.system` at ``(y, lam) = z``: ``H`` into ``h``, the augmented
-    Jacobian ``[J_y | -D]`` into the first three rows of ``jacobian``, ``D`` into ``d``."""
+    Jacobian ``[J_y | -D]`` into the first three rows of ``jacobian``, ``D`` into ``d``
+    (``p``, ``slope``: scratch of 3, the caller's, so that no call allocates)."""
     lam = z[3]
-    p = np.empty(3)
-    slope = np.empty(3)
     for r in range(3):
         p[r] = _sigmoid(z[r])
         slope[r] = p[r] * (1.0 - p[r])
@@ -173,9 +172,10 @@ def triple_branch(
     :data:`~.qre_unique.Form`, ``(3, 7)``) with its step controls: the status (:data:`TRACED`,
     ...) and the log-odds of the branch's point at ``lam = end``."""
     h, d, delta, rhs = np.empty(3), np.empty(3), np.empty(4), np.empty(4)
+    p, slope = np.empty(3), np.empty(3)
     jacobian = np.empty((4, 4))
     z = np.zeros(4)
-    _system(forms, z, h, jacobian, d)
+    _system(forms, z, h, jacobian, d, p, slope)
     tangent = np.empty(4)
     tangent[:3] = d
     tangent[3] = 1.0
@@ -198,7 +198,7 @@ def triple_branch(
         first = 0.0
         converged = False
         for iteration in range(max_corrections):
-            _system(forms, trial, h, jacobian, d)
+            _system(forms, trial, h, jacobian, d, p, slope)
             if not (math.isfinite(h[0]) and math.isfinite(h[1]) and math.isfinite(h[2])):
                 break
             jacobian[3, :] = normal
@@ -347,11 +347,12 @@ def unique_triple_point(forms, lam, sweeps, stall, slack, root_steps, tol):
     for r in range(3):
         y[r] = _logit(0.5 * (lo[r] + hi[r]))
     z, h, d, rhs, delta = np.empty(4), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    p, slope = np.empty(3), np.empty(3)
     jacobian = np.empty((4, 4))
     z[3] = lam
     for _ in range(root_steps):
         z[:3] = y
-        _system(forms, z, h, jacobian, d)
+        _system(forms, z, h, jacobian, d, p, slope)
         for r in range(3):
             rhs[r] = -h[r]
         if not _solve3(jacobian, rhs, delta):
