@@ -20,9 +20,14 @@ from pathlib import Path
 import zenoh
 
 from qgdm_service.service import InProcessClient
-from qgdm_service.service.client import WorldInput, to_payload
+from qgdm_service.service.client import SPIN_STATES, WorldInput, to_payload
 from qgdm_service.service.embedded import free_loopback_port
-from qgdm_service.service.transport import build_config, open_session
+from qgdm_service.service.transport import (
+    DEFAULT_SPIN_S,
+    build_config,
+    first_reply,
+    open_session,
+)
 from qgdm_service.world.codec import encode_batch
 from qgdm_service.world.schema import DecisionMsg
 
@@ -109,11 +114,15 @@ class WireThenLocal:
         if len(payloads) == 1:
             self._echo(payloads[0])
         elif payloads:
-            self._echo(encode_batch(payloads, "wire"))
+            self._echo(encode_batch(payloads, "wire"), len(payloads))
         return self._local.decide_many(states)
 
-    def _echo(self, payload: bytes) -> None:
+    def _echo(self, payload: bytes, states: int = 1) -> None:
+        """Send ``payload`` (``states`` world states) through the echo; waited for as the
+        service's client waits for its reply (polling first, as it does for few states)."""
         assert self._session is not None, "use WireThenLocal in a with block"
-        replies = list(self._session.get(ECHO_KEY, payload=payload, timeout=ECHO_TIMEOUT_S))
-        if not replies or replies[0].ok is None:
+        spin = DEFAULT_SPIN_S if states <= SPIN_STATES else 0.0
+        replies = self._session.get(ECHO_KEY, payload=payload, timeout=ECHO_TIMEOUT_S)
+        reply = first_reply(replies, spin)
+        if reply is None or reply.ok is None:
             raise RuntimeError("the raw echo did not answer")

@@ -36,7 +36,15 @@ from . import log
 from .batching import Outcome, Query, batch_ids, plan, read_reply, refuses_batches
 from .fallback import fallback_decision
 from .rotation import PROBE_TIMEOUT_S, Rotation
-from .transport import DEFAULT_ENDPOINT, DEFAULT_NAMESPACE, Keys, build_config, open_session
+from .transport import (
+    DEFAULT_ENDPOINT,
+    DEFAULT_NAMESPACE,
+    DEFAULT_SPIN_S,
+    Keys,
+    build_config,
+    first_reply,
+    open_session,
+)
 from .vetting import Expected
 
 WorldInput = WorldState | Mapping[str, Any] | bytes | bytearray | memoryview | str
@@ -47,6 +55,10 @@ SHARED = "<shared>"
 _ALONE = object()
 """A replica's answer to a batch that it decides world states only one by one."""
 JSON = zenoh.Encoding.APPLICATION_JSON
+SPIN_STATES = 2
+"""A message of at most this many world states polls for its reply (the client's ``spin``);
+a larger one sleeps at once: its reply comes later than a poll would last, and polling took
+the core the replica's transport needed (batches of 50: 10-25 % slower, docs/benchmarks.md)."""
 
 
 class DecisionError(Exception):
@@ -142,7 +154,10 @@ class QGDMClient:
     :class:`ServiceUnavailable`. ``zenoh_config`` is a Zenoh JSON5 file (default:
     ``$ZENOH_CONFIG``); ``connect``, ``mode`` and ``listen`` override only what they name.
     Where nothing says otherwise the session is a Zenoh peer that listens nowhere and has
-    multicast scouting off.
+    multicast scouting off. ``spin``: how long (s) a request polls for its reply before it
+    sleeps (:func:`~.transport.first_reply`: less latency for a core's worth of polling; the
+    poll holds the interpreter lock, so a program whose other threads must not wait that long
+    passes 0). Only messages of at most ``SPIN_STATES`` states poll.
     """
 
     def __init__(
@@ -155,10 +170,14 @@ class QGDMClient:
         mode: str | None = None,
         listen: Sequence[str] | None = None,
         zenoh_config: str | Path | None = None,
+        spin: float = DEFAULT_SPIN_S,
     ) -> None:
         if not timeout > 0:
             raise ValueError(f"timeout must be positive, got {timeout}")
+        if not 0 <= spin < timeout:
+            raise ValueError(f"spin must be >= 0 and below the timeout, got {spin}")
         self.timeout = timeout
+        self.spin = spin
         self.fallback = fallback
         self.keys = Keys(namespace)
         config = build_config(
@@ -360,7 +379,7 @@ class QGDMClient:
         ``_ALONE`` if the replica speaks no batch messages; None if there was no reply
         (replica gone, deadline passed: a miss) or it did not fit (the replica is then out of
         rotation): the query is then retried elsewhere."""
-        reply = next(iter(replies), None)
+        reply = first_reply(replies, self.spin if len(query.indices) <= SPIN_STATES else 0.0)
         if reply is None or _from_zenoh(reply):
             if replica is not SHARED:
                 self._rotation.missed(replica)

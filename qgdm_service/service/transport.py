@@ -6,6 +6,7 @@ import ipaddress
 import json
 import os
 import re
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +19,8 @@ from . import json5
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 DEFAULT_NAMESPACE = "qgdm"
+DEFAULT_SPIN_S = 0.0005
+"""How long a client polls for a reply before it sleeps (:func:`first_reply`), s."""
 MODES = ("peer", "client", "router")
 MAX_MESSAGE_BYTES = MAX_PAYLOAD_BYTES + (64 << 10)
 """Zenoh's limit on one received message (``transport/link/rx/max_message_size``): the
@@ -172,3 +175,26 @@ def open_session(config: zenoh.Config) -> zenoh.Session:
         return zenoh.open(config)
     except zenoh.ZError as exc:
         raise SessionError(f"cannot open the Zenoh session: {_readable(exc)}") from None
+
+
+def first_reply(
+    replies: zenoh.handlers.Handler, spin: float = DEFAULT_SPIN_S
+) -> zenoh.Reply | None:
+    """The first reply of a query, or None if it closes without one (timeout, no replier).
+
+    For up to ``spin`` seconds the calling thread polls instead of sleeping: a reply that
+    arrives meanwhile is read at once, where a sleeping thread first has to be woken (on the
+    benchmark machine that saves about 0.1 ms of a loopback round trip, docs/benchmarks.md).
+    The poll holds the interpreter lock, so another thread of the process may wait up to
+    ``spin`` for it; 0 sleeps at once.
+    """
+    if spin > 0.0:
+        until = time.perf_counter() + spin
+        try:
+            while time.perf_counter() < until:
+                reply = replies.try_recv()
+                if reply is not None:
+                    return reply
+        except zenoh.ZError:  # closed and empty: no reply will come
+            return None
+    return next(iter(replies), None)
