@@ -81,13 +81,18 @@ def _play(scenario: str, decide: Callable, episodes: int, env) -> tuple[list, fl
 
 
 def compare_paths(
-    scenarios: Sequence[str], episodes: int, highway_episodes: int, rounds: int
+    scenarios: Sequence[str],
+    episodes: int,
+    highway_episodes: int,
+    rounds: int,
+    cpu_latency_us: int | None = None,
 ) -> list[tuple[str, PathTotals, PathTotals, PathTotals]]:
     """Per scenario: totals of the in-process, the service and the wire path over ``rounds``
-    rounds (in turn, the order reversed every other round)."""
+    rounds (in turn, the order reversed every other round); ``cpu_latency_us``: the replica's
+    ``--cpu-latency-us`` (machine-wide, so every path runs under it)."""
     results = []
     with (
-        EmbeddedService(replica_id="bench-client") as service,
+        EmbeddedService(replica_id="bench-client", cpu_latency_us=cpu_latency_us) as service,
         InProcessClient() as local,
         WireThenLocal() as wire,
         QGDMClient([service.endpoint], timeout=2.0, namespace=service.namespace) as remote,
@@ -169,6 +174,12 @@ def main(argv: list[str]) -> int:
     parser.add_argument(
         "--scenario", action="append", choices=tuple(SCENARIOS), help="default: every scenario"
     )
+    parser.add_argument(
+        "--cpu-latency-us",
+        type=int,
+        metavar="US",
+        help="start the replica with qgdm serve --cpu-latency-us US (needs root; machine-wide)",
+    )
     parser.add_argument("--check", action="store_true", help="exit 1 on any MISS")
     args = parser.parse_args(argv)  # fmt: skip
     started = time.perf_counter()
@@ -184,8 +195,14 @@ def main(argv: list[str]) -> int:
         f"{'svc/wire':>8} {'same':>5}  result"
     )
     missed = 0
+    if args.cpu_latency_us is not None:
+        print(f"the replica holds every CPU's wake-up latency at {args.cpu_latency_us} µs")
     for scenario, local, remote, wire in compare_paths(
-        args.scenario or tuple(SCENARIOS), args.episodes, args.highway_episodes, args.rounds
+        args.scenario or tuple(SCENARIOS),
+        args.episodes,
+        args.highway_episodes,
+        args.rounds,
+        args.cpu_latency_us,
     ):
         ratio = remote.wall / local.wall
         ok = ratio <= 1 + SERVICE_OVERHEAD and remote.fallbacks == 0

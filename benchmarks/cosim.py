@@ -64,6 +64,12 @@ def main(argv: list[str]) -> int:
         help="runs per row and path, alternating zenoh / local; the run of median decision "
         "time is shown",
     )
+    parser.add_argument(
+        "--cpu-latency-us",
+        type=int,
+        metavar="US",
+        help="start the replica with qgdm serve --cpu-latency-us US (needs root; machine-wide)",
+    )
     parser.add_argument("--check", action="store_true", help="exit 1 if a row misses")
     args = parser.parse_args(argv)
     load_before = os.getloadavg()[0]
@@ -74,9 +80,11 @@ def main(argv: list[str]) -> int:
           f"Zenoh <= {BATCH_RATIO:g}x in-process with {BATCH_EGOS} egos")  # fmt: skip
     print(f"{'network':<11} {'egos':>4} {'via':>5} {'sim s':>7} {'wall s':>7} {'x real':>7} "
           f"{'decide s':>8} {'decisions':>9} {'dec/s':>7} {'vehicles':>8}  result")  # fmt: skip
+    if args.cpu_latency_us is not None:
+        print(f"the replica holds every CPU's wake-up latency at {args.cpu_latency_us} µs")
     missed = 0
     with (
-        EmbeddedService() as service,
+        EmbeddedService(cpu_latency_us=args.cpu_latency_us) as service,
         QGDMClient([service.endpoint], timeout=2.0, namespace=service.namespace) as remote,
         InProcessClient() as local,
         WireThenLocal() as wire,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import re
 import sys
 
@@ -44,6 +45,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=5.0,
         metavar="S",
         help="seconds to finish in-flight requests on shutdown (default 5)",
+    )
+    serve.add_argument(
+        "--cpu-latency-us",
+        type=int,
+        metavar="US",
+        help="while serving, ask every CPU of the machine to wake within US microseconds "
+        "(Linux PM QoS, /dev/cpu_dma_latency; needs write access, usually root): a request "
+        "then does not wait for idle cores to leave deep sleep, at the cost of power "
+        "(docs/deployment.md). Default: not asked",
     )
     serve.add_argument(
         "--insecure",
@@ -113,6 +123,7 @@ def _bad_namespace(namespace: str) -> str | None:
 
 
 def run_serve(args: argparse.Namespace) -> int:
+    from ..service.cpu_latency import CpuLatencyError, held_cpu_latency
     from ..service.server import REPLICA_ID, new_replica_id, serve
 
     problem = _bad_namespace(args.namespace)
@@ -142,8 +153,11 @@ def run_serve(args: argparse.Namespace) -> int:
                 f"refusing to listen on {', '.join(exposed)} without TLS: use tls/ endpoints "
                 "with certificates (docs/deployment.md, 'Secure deployment'), or --insecure",
             )
-        return serve(config, replica_id, args.namespace, args.drain_timeout)
-    except ConfigError as exc:
+        with held_cpu_latency(args.cpu_latency_us):
+            if args.cpu_latency_us is not None:
+                log.event(logging.INFO, "cpu_latency_held", microseconds=args.cpu_latency_us)
+            return serve(config, replica_id, args.namespace, args.drain_timeout)
+    except (ConfigError, CpuLatencyError) as exc:
         return fail("serve", str(exc))
 
 

@@ -36,7 +36,7 @@ class EmbeddedService:
 
     ``zenoh_config`` (a Zenoh JSON5 file, as for ``qgdm serve --zenoh-config``) carries any
     other setting of the replica's session, e.g. TLS; ``scheme`` ``"tls"`` then listens with
-    TLS on the free port.
+    TLS on the free port. ``cpu_latency_us``: passed on as ``qgdm serve --cpu-latency-us``.
     """
 
     def __init__(
@@ -46,6 +46,7 @@ class EmbeddedService:
         *,
         zenoh_config: str | os.PathLike[str] | None = None,
         scheme: str = "tcp",
+        cpu_latency_us: int | None = None,
     ) -> None:
         self.port = free_loopback_port()
         self.endpoint = f"{scheme}/127.0.0.1:{self.port}"
@@ -53,6 +54,7 @@ class EmbeddedService:
         self.namespace = f"qgdm-run-{uuid.uuid4().hex[:8]}"
         self.replica_id = replica_id
         self.log_level = log_level
+        self.cpu_latency_us = cpu_latency_us
         self.process: subprocess.Popen[str] | None = None
         # A file, not a pipe: a chatty replica must never block on a full pipe.
         self._stderr = tempfile.TemporaryFile(mode="w+")  # noqa: SIM115 (closed in close())
@@ -63,6 +65,8 @@ class EmbeddedService:
         command += ["--log-level", self.log_level]
         if self.zenoh_config is not None:
             command += ["--zenoh-config", os.fspath(self.zenoh_config)]
+        if self.cpu_latency_us is not None:
+            command += ["--cpu-latency-us", str(self.cpu_latency_us)]
         self.process = subprocess.Popen(
             command,
             stdout=subprocess.PIPE,
