@@ -29,7 +29,6 @@ from .budget import UNLIMITED, Budget
 from .game import GameError
 from .qre_unique import (
     TOL,
-    Form,
     sigmoid,
     solve,
     triple_forms,
@@ -224,11 +223,13 @@ class _TripleGame:
     """A 2x2x2 game as three bilinear :data:`~.qre_unique.Form`: :class:`_BinaryGame`'s
     system written out for three players, about twice as fast."""
 
-    __slots__ = ("forms", "m")
+    __slots__ = ("forms", "m", "packed")
 
-    def __init__(self, payoffs: np.ndarray, forms: list[Form] | None = None) -> None:
-        self.forms = triple_forms(payoffs) if forms is None else forms
+    def __init__(self, payoffs: np.ndarray) -> None:
+        self.forms = triple_forms(payoffs)
         self.m = 3
+        self.packed = np.array(self.forms, dtype=np.float64)
+        """The forms as one ``(3, 7)`` array: what the compiled loops read."""
 
     def strategies(self, y: list[float]) -> list[list[float]]:
         """Each player's mixed strategy from its log-odds of action 1."""
@@ -273,11 +274,10 @@ def logit_qre(
     if payoffs.shape == (3, 2, 2, 2):
         if _compiled is None:  # a one-time cost, not this computation's (decide loads it first)
             budget.exclude(load_compiled())
-        forms = triple_forms(payoffs)
-        found = unique_triple(payoffs, lam, _compiled or None, forms)
+        triple = _TripleGame(payoffs)
+        found = unique_triple(payoffs, lam, _compiled or None, triple.forms, triple.packed)
         if found is not None:
             return [np.array(s) for s in found]
-        triple = _TripleGame(payoffs, forms)
         trace = _compiled_branch_point if _compiled else _branch_point
         return [np.array(s) for s in triple.strategies(trace(triple, lam, budget))]
     shape = payoffs.shape[1:]
@@ -316,7 +316,7 @@ def _compiled_branch_point(game: _TripleGame, end: float, budget: Budget) -> lis
     assert isinstance(_compiled, ModuleType), "load_compiled() first"
     budget.check()
     status, y = _compiled.triple_branch(
-        np.array(game.forms, dtype=np.float64), end, TOL, _TRACE_TOL, _MAX_STEPS,
+        game.packed, end, TOL, _TRACE_TOL, _MAX_STEPS,
         _MAX_CORRECTIONS, _MIN_STEP, _FIRST_STEP, _MAX_STEP, _MAX_ACCEL, _MAX_DIST,
         _MAX_CONTRACTION,
     )  # fmt: skip

@@ -202,16 +202,16 @@ Form = tuple[int, int, int, float, float, float, float]
 def triple_forms(payoffs: np.ndarray) -> list[Form]:
     """The three players' :data:`Form` of a 2x2x2 game (shape ``(3, 2, 2, 2)``), from the
     gains ``g[bj][bk]`` of action 1 over action 0 against the others' pure actions."""
-    u0, u1, u2 = payoffs.tolist()
+    # Player i's payoffs flat: u_i[a0][a1][a2] at 4 a0 + 2 a1 + a2.
+    f0, f1, f2 = payoffs.reshape(3, 8).tolist()
     gains = (
-        [[u0[1][b][c] - u0[0][b][c] for c in (0, 1)] for b in (0, 1)],
-        [[u1[b][1][c] - u1[b][0][c] for c in (0, 1)] for b in (0, 1)],
-        [[u2[b][c][1] - u2[b][c][0] for c in (0, 1)] for b in (0, 1)],
+        (0, 1, 2, f0[4] - f0[0], f0[5] - f0[1], f0[6] - f0[2], f0[7] - f0[3]),
+        (1, 0, 2, f1[2] - f1[0], f1[3] - f1[1], f1[6] - f1[4], f1[7] - f1[5]),
+        (2, 0, 1, f2[1] - f2[0], f2[3] - f2[2], f2[5] - f2[4], f2[7] - f2[6]),
     )
-    players = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
     return [
         (i, j, k, g00, g10 - g00, g01 - g00, g11 - g10 - g01 + g00)
-        for (i, j, k), ((g00, g01), (g10, g11)) in zip(players, gains, strict=True)
+        for i, j, k, g00, g01, g10, g11 in gains
     ]
 
 
@@ -220,6 +220,7 @@ def unique_triple(
     lam: float,
     kernels: ModuleType | None = None,
     forms: list[Form] | None = None,
+    packed: np.ndarray | None = None,
 ) -> list[list[float]] | None:
     """The strategies of a 2x2x2 game's logit QRE at ``lam`` if it is provably the only one,
     else None.
@@ -233,13 +234,16 @@ def unique_triple(
     centre then solves it to 1e-12.
 
     ``kernels``: the compiled loops (:mod:`.qre_kernels`), which run the sweeps and Newton to
-    the same bits; ``forms``: the game's :func:`triple_forms`, if the caller has them.
+    the same bits; ``forms``: the game's :func:`triple_forms`, if the caller has them, and
+    ``packed`` the same as one ``(3, 7)`` float array (what the kernels read).
     """
     if forms is None:
         forms = triple_forms(payoffs)
     if kernels is not None:
+        if packed is None:
+            packed = np.array(forms, dtype=np.float64)
         status, y, lo, hi = kernels.unique_triple_point(
-            np.array(forms, dtype=np.float64), lam, _TRIPLE_SWEEPS, _TRIPLE_STALL, _SLACK,
+            packed, lam, _TRIPLE_SWEEPS, _TRIPLE_STALL, _SLACK,
             _ROOT_STEPS, TOL,
         )  # fmt: skip
         proven = status == kernels.PROVEN
