@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import json
 import logging
+import math
 import threading
 import time
 import weakref
@@ -174,8 +175,8 @@ class QGDMClient:
     ) -> None:
         if not timeout > 0:
             raise ValueError(f"timeout must be positive, got {timeout}")
-        if not 0 <= spin < timeout:
-            raise ValueError(f"spin must be >= 0 and below the timeout, got {spin}")
+        if not 0 <= spin < math.inf:
+            raise ValueError(f"spin must be a number of seconds >= 0, got {spin}")
         self.timeout = timeout
         self.spin = spin
         self.fallback = fallback

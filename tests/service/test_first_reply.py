@@ -66,7 +66,13 @@ def test_a_key_without_queryable_gives_none_at_once(session):
     assert time.perf_counter() - started < 0.4
 
 
-@pytest.mark.parametrize("spin", [-0.001, 0.5, 1.0])
-def test_the_client_refuses_a_spin_outside_zero_to_its_timeout(spin):
-    with pytest.raises(ValueError, match="spin"):
+@pytest.mark.parametrize("spin", [-0.001, float("inf"), float("nan")])
+def test_the_client_refuses_a_spin_that_is_not_a_duration(spin):
+    with pytest.raises(ValueError, match="spin must be a number of seconds >= 0"):
         QGDMClient(["tcp/127.0.0.1:9"], timeout=0.5, spin=spin)
+
+
+def test_a_spin_longer_than_the_deadline_still_ends_at_the_deadline(session):
+    reply, waited = _ask(session, -1.0, spin=5.0, timeout=0.2)
+    assert reply is None or reply.ok is None
+    assert waited < 1.5
