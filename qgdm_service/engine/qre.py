@@ -262,30 +262,35 @@ def logit_qre(
     """Each player's strategy in the principal-branch logit QRE at ``lam`` (>= 0): directly
     where the game provably has one QRE there, else by continuation, which checks
     ``budget``'s deadline at every step (BudgetExceeded)."""
+    return [np.array(s) for s in _strategies(payoffs, lam, budget)]
+
+
+def _strategies(payoffs: np.ndarray, lam: float, budget: Budget) -> list[list[float]]:
+    """:func:`logit_qre`'s strategies, as lists of floats."""
     if not (math.isfinite(lam) and lam >= 0.0):
         raise GameError(f"qre: lambda must be a finite number >= 0, got {lam}")
     if lam == 0.0:
-        return [np.full(k, 1.0 / k) for k in payoffs.shape[1:]]
+        return [[1.0 / k] * k for k in payoffs.shape[1:]]
     budget.check()
     if payoffs.shape == (2, 2, 2):
         found = unique_pair(payoffs, lam)
         if found is not None:
-            return [np.array(s) for s in found]
+            return found
     if payoffs.shape == (3, 2, 2, 2):
         if _compiled is None:  # a one-time cost, not this computation's (decide loads it first)
             budget.exclude(load_compiled())
         triple = _TripleGame(payoffs)
         found = unique_triple(payoffs, lam, _compiled or None, triple.forms, triple.packed)
         if found is not None:
-            return [np.array(s) for s in found]
+            return found
         trace = _compiled_branch_point if _compiled else _branch_point
-        return [np.array(s) for s in triple.strategies(trace(triple, lam, budget))]
+        return triple.strategies(trace(triple, lam, budget))
     shape = payoffs.shape[1:]
     if payoffs.shape == (2, 2, 2):
         game = _PairGame(payoffs)
     else:
         game = _BinaryGame(payoffs) if all(k == 2 for k in shape) else _Game(payoffs)
-    return [np.array(s) for s in game.strategies(_branch_point(game, lam, budget))]
+    return game.strategies(_branch_point(game, lam, budget))
 
 
 _compiled: ModuleType | bool | None = None
@@ -418,9 +423,10 @@ def _corrected(
 def qre_joint(
     payoffs: np.ndarray, lam: float = QRE_LAMBDA, budget: Budget = UNLIMITED
 ) -> np.ndarray:
-    """The joint distribution of the logit QRE at ``lam``: the product of its strategies."""
-    sigma = logit_qre(payoffs, lam, budget)
-    joint = sigma[0]
-    for s in sigma[1:]:
-        joint = np.multiply.outer(joint, s)
-    return joint
+    """The joint distribution of the logit QRE at ``lam``: the product of its strategies, each
+    cell's factors multiplied in player order (as ``np.multiply.outer`` over the players)."""
+    sigma = _strategies(payoffs, lam, budget)
+    cells = [1.0]
+    for strategy in sigma:
+        cells = [cell * p for cell in cells for p in strategy]
+    return np.array(cells).reshape([len(strategy) for strategy in sigma])
