@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import itertools
 import math
-from time import perf_counter
 from types import ModuleType
 
 import numpy as np
 
 from .budget import UNLIMITED, Budget
+from .compiled import import_compiled
 from .game import GameError
 from .qre_unique import (
     TOL,
@@ -305,14 +305,8 @@ def load_compiled() -> float:
     global _compiled
     if _compiled is not None:
         return 0.0
-    started = perf_counter()
-    try:
-        from . import qre_kernels
-    except ImportError:  # no numba: the Python continuation
-        _compiled = False
-    else:
-        _compiled = qre_kernels
-    return perf_counter() - started
+    _compiled, seconds = import_compiled(".qre_kernels", __package__)  # False: no numba
+    return seconds
 
 
 def _compiled_branch_point(game: _TripleGame, end: float, budget: Budget) -> list[float]:

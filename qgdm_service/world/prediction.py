@@ -26,12 +26,12 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from time import perf_counter
 from types import ModuleType
 from typing import Any
 
 import numpy as np
 
+from ..engine.compiled import import_compiled
 from .frame import Frame
 from .games.base import ScenarioGame
 from .models.idm import traffic_accels
@@ -52,14 +52,8 @@ def load_compiled() -> float:
     global _compiled
     if _compiled is not None:
         return 0.0
-    started = perf_counter()
-    try:
-        from . import kernels
-    except ImportError:  # no numba: the numpy formulation
-        _compiled = False
-    else:
-        _compiled = kernels
-    return perf_counter() - started
+    _compiled, seconds = import_compiled(".kernels", __package__)  # False: no numba
+    return seconds
 
 
 @lru_cache(maxsize=64)
