@@ -20,14 +20,9 @@ from pathlib import Path
 import zenoh
 
 from qgdm_service.service import InProcessClient
-from qgdm_service.service.client import SPIN_STATES, WorldInput, to_payload
+from qgdm_service.service.client import WorldInput, reply_spin, to_payload
 from qgdm_service.service.embedded import free_loopback_port
-from qgdm_service.service.transport import (
-    DEFAULT_SPIN_S,
-    build_config,
-    first_reply,
-    open_session,
-)
+from qgdm_service.service.transport import build_config, first_reply, open_session
 from qgdm_service.world.codec import encode_batch
 from qgdm_service.world.schema import DecisionMsg
 
@@ -121,8 +116,7 @@ class WireThenLocal:
         """Send ``payload`` (``states`` world states) through the echo; waited for as the
         service's client waits for its reply (polling first, as it does for few states)."""
         assert self._session is not None, "use WireThenLocal in a with block"
-        spin = DEFAULT_SPIN_S if states <= SPIN_STATES else 0.0
         replies = self._session.get(ECHO_KEY, payload=payload, timeout=ECHO_TIMEOUT_S)
-        reply = first_reply(replies, spin)
+        reply = first_reply(replies, reply_spin(states))
         if reply is None or reply.ok is None:
             raise RuntimeError("the raw echo did not answer")

@@ -62,6 +62,12 @@ a larger one sleeps at once: its reply comes later than a poll would last, and p
 the core the replica's transport needed (batches of 50: 10-25 % slower, docs/benchmarks.md)."""
 
 
+def reply_spin(states: int, spin: float = DEFAULT_SPIN_S) -> float:
+    """How long to poll for the reply to a message of ``states`` world states: ``spin`` up to
+    :data:`SPIN_STATES`, else 0."""
+    return spin if states <= SPIN_STATES else 0.0
+
+
 class DecisionError(Exception):
     """The service rejected a world state: ``error`` is its :class:`ErrorMsg`.
 
@@ -380,7 +386,7 @@ class QGDMClient:
         ``_ALONE`` if the replica speaks no batch messages; None if there was no reply
         (replica gone, deadline passed: a miss) or it did not fit (the replica is then out of
         rotation): the query is then retried elsewhere."""
-        reply = first_reply(replies, self.spin if len(query.indices) <= SPIN_STATES else 0.0)
+        reply = first_reply(replies, reply_spin(len(query.indices), self.spin))
         if reply is None or _from_zenoh(reply):
             if replica is not SHARED:
                 self._rotation.missed(replica)
