@@ -215,12 +215,15 @@ def main(argv: list[str]) -> int:
               f"{wire.wall / local.wall:>7.3f} {remote.wall / wire.wall:>8.3f} {same:>5}  "
               f"{_verdict(ok)}")  # fmt: skip
     tasks = [Task(s, METHOD, e) for s in POOL_SCENARIOS for e in range(args.pool_episodes)]
-    (one, one_cores), (two, two_cores) = pool_rates(tasks, rounds=2)
-    ok = two >= SCALE_TARGET * one
-    missed += not ok
-    print(f"workers: 2 rounds x {len(tasks)} episodes of {', '.join(POOL_SCENARIOS)}: "
-          f"1 worker {one:.2f} ep/s ({one_cores:.2f} cores busy), 2 workers {two:.2f} ep/s "
-          f"({two_cores:.2f} cores busy), x{two / one:.2f}  {_verdict(ok)}")  # fmt: skip
+    if tasks:
+        (one, one_cores), (two, two_cores) = pool_rates(tasks, rounds=2)
+        ok = two >= SCALE_TARGET * one
+        missed += not ok
+        print(f"workers: 2 rounds x {len(tasks)} episodes of {', '.join(POOL_SCENARIOS)}: "
+              f"1 worker {one:.2f} ep/s ({one_cores:.2f} cores busy), 2 workers {two:.2f} "
+              f"ep/s ({two_cores:.2f} cores busy), x{two / one:.2f}  {_verdict(ok)}")  # fmt: skip
+    else:
+        print("workers: not compared (--pool-episodes 0)")
     print(f"{missed} row(s) missed the target" if missed else "all rows met the target")
     print(f"wall {time.perf_counter() - started:.0f} s; load average (1 min) before / after: "
           f"{load_before:.2f} / {os.getloadavg()[0]:.2f}")  # fmt: skip
