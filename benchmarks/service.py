@@ -33,8 +33,9 @@ import zenoh
 
 from benchmarks._wire import ECHO_KEY, start_echo, start_ready
 from qgdm_service.service import InProcessClient, QGDMClient
+from qgdm_service.service.client import reply_spin
 from qgdm_service.service.embedded import free_loopback_port
-from qgdm_service.service.transport import build_config, open_session
+from qgdm_service.service.transport import build_config, first_reply, open_session
 from qgdm_service.world.handler import handle
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -57,11 +58,15 @@ def _free_endpoint() -> str:
     return f"tcp/127.0.0.1:{free_loopback_port()}"
 
 
-def _replica(replica_id: str, listen: str, connect: list[str], processes) -> subprocess.Popen:
+def _replica(
+    replica_id: str, listen: str, connect: list[str], processes, cpu_latency_us: int | None
+) -> subprocess.Popen:
     command = [sys.executable, "-m", "qgdm_service.cli", "serve", "--listen", listen]
     command += ["--replica-id", replica_id, "--namespace", NAMESPACE, "--log-level", "warning"]
     for endpoint in connect:
         command += ["--connect", endpoint]
+    if cpu_latency_us is not None:
+        command += ["--cpu-latency-us", str(cpu_latency_us)]
     return start_ready(command, processes)
 
 
@@ -165,12 +170,14 @@ def _batch_payload(batch: int) -> bytes:
 
 
 def _echo_batch(session: zenoh.Session, batch: int) -> Callable[[], int]:
-    """One echo of a batch's bytes per call (counted as ``batch`` replies)."""
+    """One echo of a batch's bytes per call (counted as ``batch`` replies), its reply waited
+    for as the service's client waits (polling first for few states)."""
     payload = _batch_payload(batch)
+    spin = reply_spin(batch)
 
     def call() -> int:
-        (reply,) = session.get(ECHO_KEY, payload=payload, timeout=2.0)
-        return batch if reply.ok is not None else 0
+        reply = first_reply(session.get(ECHO_KEY, payload=payload, timeout=2.0), spin)
+        return batch if reply is not None and reply.ok is not None else 0
 
     return call
 
@@ -204,6 +211,12 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--seconds", type=float, default=2.5, help="duration of a rate row")
     parser.add_argument("--batch", type=int, default=DEFAULT_BATCH, help="states per batch")
     parser.add_argument("--oversized-mb", type=int, default=0, help="size of one oversized query")
+    parser.add_argument(
+        "--cpu-latency-us",
+        type=int,
+        metavar="US",
+        help="start the replicas with qgdm serve --cpu-latency-us US (needs root; machine-wide)",
+    )
     parser.add_argument("--check", action="store_true", help="exit 1 on any MISS")
     args = parser.parse_args(argv)
     load_before = os.getloadavg()[0]
@@ -212,13 +225,15 @@ def main(argv: list[str]) -> int:
           f"{args.seconds:g} s per rate row; {platform.python_implementation()} "
           f"{platform.python_version()}, eclipse-zenoh {version('eclipse-zenoh')}, "
           f"{os.cpu_count()} CPUs")  # fmt: skip
+    if args.cpu_latency_us is not None:
+        print(f"the replicas hold every CPU's wake-up latency at {args.cpu_latency_us} µs")
     processes: list[subprocess.Popen] = []
     echo_at, a_at, b_at = _free_endpoint(), _free_endpoint(), _free_endpoint()
     local = InProcessClient()
     batch = [PAYLOAD] * args.batch
     try:
         start_echo(echo_at, processes)
-        replica_a = _replica("A", a_at, [], processes)
+        replica_a = _replica("A", a_at, [], processes, args.cpu_latency_us)
         raw = open_session(build_config(connect=[echo_at], default_listen=[]))
         client = QGDMClient([a_at, b_at], timeout=2.0, namespace=NAMESPACE)
         _wait_for_replicas(client, ["A"])
@@ -248,7 +263,7 @@ def main(argv: list[str]) -> int:
             )
             decide = _decide_batch(client, args.batch, fallbacks)
             rows["1 replica", threads] = _throughput(decide, threads, args.seconds, one)
-        replica_b = _replica("B", b_at, [a_at], processes)
+        replica_b = _replica("B", b_at, [a_at], processes, args.cpu_latency_us)
         _wait_for_replicas(client, ["A", "B"])
         both = [replica_a.pid, replica_b.pid]
         for threads in (1, 4):
