@@ -79,14 +79,18 @@ def _rss_mb(pid: int) -> float:
 
 def interleaved(calls: dict[str, Callable[[], object]], count: int) -> dict[str, np.ndarray]:
     """Wall time of ``count`` rounds of every call one after the other, µs per call and
-    name, after 100 untimed rounds: a burst of load hits every call alike."""
+    name, after 100 untimed rounds: a burst of load hits every call alike. Each round starts
+    one call further on, so that no call always follows the same one (what ran just before a
+    call, a round trip or a computation, is part of that call's conditions)."""
     for _ in range(100):
         for call in calls.values():
             call()
     samples = {name: np.empty(count) for name in calls}
+    order = list(calls.items())
     clock = time.perf_counter_ns
     for i in range(count):
-        for name, call in calls.items():
+        shift = i % len(order)
+        for name, call in order[shift:] + order[:shift]:
             start = clock()
             call()
             samples[name][i] = clock() - start
