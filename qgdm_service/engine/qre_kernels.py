@@ -8,7 +8,7 @@ with :class:`.qre._TripleGame`, :func:`.qre_unique._solve4`) is the reference: t
 of its operations in its order on float64, without fused multiply-adds, ``exp`` from the same C
 library, Python's ``sum`` as a left-to-right sum from 0 and its ``max``/``min`` as the same
 comparisons, so every point of the branch is bit for bit the same
-(``tests/engine/test_qre_kernels.py``).
+(``tests/engine/test_qre.py``, ``tests/engine/test_qre_unique.py``).
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ import numpy as np
 __all__ = ["TRACED", "triple_branch", "unique_triple_point"]
 
 TRACED, NOT_REACHED, SINGULAR_TANGENT = 0, 1, 2
+""":func:`triple_branch`'s status: the point at ``end``; the branch did not reach it (the
+step shrank below its minimum, or too many steps); a tangent's system was singular."""
 PROVEN, UNPROVEN = 0, 1
 """:func:`unique_triple_point`'s status: one QRE, solved (its log-odds and box); or no proof
 (several QREs, a bound too weak, or Newton failed)."""
-""":func:`triple_branch`'s status: the point at ``end``; the branch did not reach it (the
-step shrank below its minimum, or too many steps); a tangent's system was singular."""
 
 _BRANCH = numba.types.Tuple((numba.int64, numba.float64[::1]))(
     numba.float64[:, ::1],
