@@ -10,6 +10,7 @@ episodes are the same as in-process.
 
 from __future__ import annotations
 
+import argparse
 import select
 import subprocess
 import sys
@@ -40,6 +41,27 @@ def serve_echo(listen: str) -> None:
     for query in queryable.handler:
         with query:
             query.reply(ECHO_KEY, query.payload.to_bytes() if query.payload else b"")
+
+
+def add_cpu_latency_option(parser: argparse.ArgumentParser) -> None:
+    """``--cpu-latency-us US``: start the benchmark's replicas with ``qgdm serve
+    --cpu-latency-us US``."""
+    parser.add_argument(
+        "--cpu-latency-us",
+        type=int,
+        metavar="US",
+        help="start the benchmark's replica(s) with qgdm serve --cpu-latency-us US (needs root; "
+        "machine-wide)",
+    )
+
+
+def say_cpu_latency(microseconds: int | None) -> None:
+    """Print the CPU latency bound the benchmark's replicas hold, if any (it is machine-wide,
+    so every path of the run is measured under it)."""
+    if microseconds is not None:
+        print(
+            f"every CPU's wake-up latency held at {microseconds} µs (qgdm serve --cpu-latency-us)"
+        )
 
 
 def start_ready(command: list[str], processes: list[subprocess.Popen]) -> subprocess.Popen:

@@ -29,7 +29,7 @@ from collections.abc import Callable, Sequence
 from importlib.metadata import version
 from pathlib import Path
 
-from benchmarks._wire import WireThenLocal
+from benchmarks._wire import WireThenLocal, add_cpu_latency_option, say_cpu_latency
 from qgdm_bench.highway.episode import RunSettings, make_player, run_episode
 from qgdm_bench.highway.scenarios import SCENARIOS, make_scenario
 from qgdm_service.evaluation.metrics import EpisodeRecord
@@ -174,12 +174,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument(
         "--scenario", action="append", choices=tuple(SCENARIOS), help="default: every scenario"
     )
-    parser.add_argument(
-        "--cpu-latency-us",
-        type=int,
-        metavar="US",
-        help="start the replica with qgdm serve --cpu-latency-us US (needs root; machine-wide)",
-    )
+    add_cpu_latency_option(parser)
     parser.add_argument("--check", action="store_true", help="exit 1 on any MISS")
     args = parser.parse_args(argv)  # fmt: skip
     started = time.perf_counter()
@@ -195,8 +190,7 @@ def main(argv: list[str]) -> int:
         f"{'svc/wire':>8} {'same':>5}  result"
     )
     missed = 0
-    if args.cpu_latency_us is not None:
-        print(f"the replica holds every CPU's wake-up latency at {args.cpu_latency_us} µs")
+    say_cpu_latency(args.cpu_latency_us)
     for scenario, local, remote, wire in compare_paths(
         args.scenario or tuple(SCENARIOS),
         args.episodes,

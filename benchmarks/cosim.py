@@ -22,7 +22,7 @@ import argparse
 import os
 import platform
 
-from benchmarks._wire import WireThenLocal
+from benchmarks._wire import WireThenLocal, add_cpu_latency_option, say_cpu_latency
 from qgdm_cosim.run import RunSettings, simulate
 from qgdm_networks import NETWORK_NAMES
 from qgdm_service.service.client import InProcessClient, QGDMClient
@@ -64,12 +64,7 @@ def main(argv: list[str]) -> int:
         help="runs per row and path, alternating zenoh / local; the run of median decision "
         "time is shown",
     )
-    parser.add_argument(
-        "--cpu-latency-us",
-        type=int,
-        metavar="US",
-        help="start the replica with qgdm serve --cpu-latency-us US (needs root; machine-wide)",
-    )
+    add_cpu_latency_option(parser)
     parser.add_argument("--check", action="store_true", help="exit 1 if a row misses")
     args = parser.parse_args(argv)
     load_before = os.getloadavg()[0]
@@ -80,8 +75,7 @@ def main(argv: list[str]) -> int:
           f"Zenoh <= {BATCH_RATIO:g}x in-process with {BATCH_EGOS} egos")  # fmt: skip
     print(f"{'network':<11} {'egos':>4} {'via':>5} {'sim s':>7} {'wall s':>7} {'x real':>7} "
           f"{'decide s':>8} {'decisions':>9} {'dec/s':>7} {'vehicles':>8}  result")  # fmt: skip
-    if args.cpu_latency_us is not None:
-        print(f"the replica holds every CPU's wake-up latency at {args.cpu_latency_us} µs")
+    say_cpu_latency(args.cpu_latency_us)
     missed = 0
     with (
         EmbeddedService(cpu_latency_us=args.cpu_latency_us) as service,

@@ -31,7 +31,13 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
-from benchmarks._wire import ECHO_KEY, start_echo, start_ready
+from benchmarks._wire import (
+    ECHO_KEY,
+    add_cpu_latency_option,
+    say_cpu_latency,
+    start_echo,
+    start_ready,
+)
 from qgdm_service.service import InProcessClient, QGDMClient
 from qgdm_service.service.client import reply_spin
 from qgdm_service.service.embedded import free_loopback_port
@@ -215,12 +221,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--seconds", type=float, default=2.5, help="duration of a rate row")
     parser.add_argument("--batch", type=int, default=DEFAULT_BATCH, help="states per batch")
     parser.add_argument("--oversized-mb", type=int, default=0, help="size of one oversized query")
-    parser.add_argument(
-        "--cpu-latency-us",
-        type=int,
-        metavar="US",
-        help="start the replicas with qgdm serve --cpu-latency-us US (needs root; machine-wide)",
-    )
+    add_cpu_latency_option(parser)
     parser.add_argument("--check", action="store_true", help="exit 1 on any MISS")
     args = parser.parse_args(argv)
     load_before = os.getloadavg()[0]
@@ -229,8 +230,7 @@ def main(argv: list[str]) -> int:
           f"{args.seconds:g} s per rate row; {platform.python_implementation()} "
           f"{platform.python_version()}, eclipse-zenoh {version('eclipse-zenoh')}, "
           f"{os.cpu_count()} CPUs")  # fmt: skip
-    if args.cpu_latency_us is not None:
-        print(f"the replicas hold every CPU's wake-up latency at {args.cpu_latency_us} µs")
+    say_cpu_latency(args.cpu_latency_us)
     processes: list[subprocess.Popen] = []
     echo_at, a_at, b_at = _free_endpoint(), _free_endpoint(), _free_endpoint()
     local = InProcessClient()
