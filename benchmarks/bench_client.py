@@ -128,17 +128,18 @@ def pool_rates(tasks: list[Task], rounds: int) -> list[tuple[float, float]]:
     worker processes, timed in alternating rounds (the idle pool waits on its queue)."""
     settings = RunSettings(scenarios=POOL_SCENARIOS, methods=(METHOD,), episodes=0)
     job = Job(settings, ServiceOptions(in_process=True), make_player)
+    groups = [(task,) for task in tasks]
     context = multiprocessing.get_context("spawn")
     pools = [context.Pool(w, initializer=init_pool_worker, initargs=(job,)) for w in (1, 2)]
     try:
-        for workers, pool in zip((1, 2), pools, strict=True):
-            warm = [Task(s, METHOD, 1000 + k) for s in POOL_SCENARIOS for k in range(2 * workers)]
+        for w, pool in zip((1, 2), pools, strict=True):
+            warm = [(Task(s, METHOD, 1000 + k),) for s in POOL_SCENARIOS for k in range(2 * w)]
             pool.map(play_in_pool, warm, chunksize=1)
         walls, cpus = [0.0, 0.0], [0.0, 0.0]
         for _ in range(rounds):
             for k, pool in enumerate(pools):
                 started, cpu = time.perf_counter(), _children_cpu_s()
-                for _result in pool.imap_unordered(play_in_pool, tasks, chunksize=1):
+                for _result in pool.imap_unordered(play_in_pool, groups, chunksize=1):
                     pass
                 walls[k] += time.perf_counter() - started
                 cpus[k] += _children_cpu_s() - cpu

@@ -47,6 +47,7 @@ def _settings(args: argparse.Namespace) -> RunSettings:
         simulation_frequency=args.sim_hz,
         policy_frequency=args.policy_hz,
         time_limit=args.time_limit,
+        lockstep=args.lockstep,
     )
 
 
@@ -146,7 +147,7 @@ def _play(
     store = ResultsStore(out)
     stream = None if quiet else sys.stderr
     code = play_run(PROG, store, settings, service, make_player, executor, stream,
-                    share_settled=share_settled)  # fmt: skip
+                    share_settled=share_settled, lockstep=settings.lockstep)  # fmt: skip
     if code == 0:
         print(f"results: {store.path}")
     return code
@@ -262,6 +263,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--time-limit", type=float, default=None, metavar="S",
         help="simulated seconds an episode may last, then it ends as a timeout (default: each"
         " scenario's own, see qgdm-bench scenarios); part of the run's identity",
+    )  # fmt: skip
+    run.add_argument(
+        "--lockstep", type=int, default=1, metavar="K",
+        help="episodes each worker plays side by side (default 1): at every decision step the"
+        " states of all K go to the service as one batch message, so one round trip serves K"
+        " decisions; the rows are the same whatever K is (not part of the run's identity)",
     )  # fmt: skip
     run.add_argument("--quiet", action="store_true", help="no count and progress lines")
     run.add_argument(

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
-from collections.abc import Callable, Generator
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field
 from statistics import fmean
 
@@ -38,7 +38,7 @@ from qgdm_bench.highway.scenarios import (
     make_scenario,
 )
 from qgdm_service.evaluation.metrics import EpisodeRecord
-from qgdm_service.frontend.executor import Player, Task
+from qgdm_service.frontend.executor import Task
 from qgdm_service.frontend.measures import COLLISION, HEADWAY_RANGE, STUCK, SUCCESS, TIMEOUT
 from qgdm_service.frontend.service import DecisionClient
 from qgdm_service.world.schema import DecisionMsg, WorldState
@@ -49,6 +49,7 @@ STUCK_TIME = 8.0
 """s: standing still this long in a row ends the episode as ``stuck``."""
 
 Decide = Callable[[WorldState], DecisionMsg]
+DecideMany = Callable[[list[WorldState]], list[DecisionMsg]]
 
 
 def _headway(env: ScenarioEnv) -> float | None:
@@ -118,6 +119,86 @@ def drive(
             on_step()
 
 
+class Episode:
+    """One episode in play: reset with its seed, then driven one decision at a time.
+
+    ``state`` is the world state waiting for a decision (None once the episode has ended);
+    :meth:`take` applies its decision and drives on to the next one. Episodes advance
+    independently, so several can be played side by side and decided in one batch.
+    """
+
+    def __init__(
+        self,
+        env: ScenarioEnv,
+        scenario: str,
+        method: str,
+        episode: int,
+        seed: int,
+        on_step: Callable[[], None] | None = None,
+    ) -> None:
+        self._wall = time.perf_counter()
+        self.env = env
+        self.scenario, self.method, self.episode, self.seed = scenario, method, episode, seed
+        env.reset(seed=seed)
+        self.steps: Counter[str] = Counter()
+        self.maneuvers: Counter[str] = Counter()
+        self.fallbacks = 0
+        self.latencies: list[float] = []
+        self.trace = Trace()
+        self._loop = drive(env, self.trace, on_step)
+        self.state: WorldState | None = None
+        self._advance(None)
+
+    def take(self, decision: DecisionMsg, seconds: float) -> None:
+        """Count ``decision`` (``seconds``: what waiting for it cost), apply it and drive on."""
+        self.latencies.append(seconds)
+        self.steps[decision.step] += 1
+        self.maneuvers[decision.maneuver] += 1
+        self.fallbacks += decision.fallback
+        self._advance(decision)
+
+    def _advance(self, decision: DecisionMsg | None) -> None:
+        """Drive to the next decision step (observing its state) or to the end."""
+        try:
+            if decision is None:
+                next(self._loop)
+            else:
+                self._loop.send(decision)
+        except StopIteration:
+            self.state = None
+            return
+        tag = f"{self.scenario}:{self.episode}:{self.trace.decision_step}"
+        self.state = observe(self.env, self.method, tag)
+
+    def record(self) -> EpisodeRecord:
+        """The episode's record (once it has ended)."""
+        if self.state is not None:
+            raise RuntimeError("the episode is still waiting for a decision")
+        decisions = sum(self.steps.values())
+        latencies = self.latencies
+        p50, p99 = np.percentile(latencies, [50, 99]) * 1e3 if latencies else (None, None)
+        trace = self.trace
+        return EpisodeRecord(
+            scenario=self.scenario,
+            method=self.method,
+            episode=self.episode,
+            seed=self.seed,
+            outcome=trace.outcome,
+            duration=round(float(self.env.time), 6),
+            decisions=decisions,
+            mean_speed=fmean(trace.speeds),
+            mean_accel=fmean(trace.accels),
+            mean_headway=fmean(trace.headways) if trace.headways else None,
+            steps=dict(self.steps),
+            maneuvers=dict(self.maneuvers),
+            fallbacks=self.fallbacks,
+            decision_ms=1e3 * sum(latencies) / decisions if decisions else 0.0,
+            decision_p50_ms=None if p50 is None else float(p50),
+            decision_p99_ms=None if p99 is None else float(p99),
+            wall_s=time.perf_counter() - self._wall,
+        )
+
+
 def run_episode(
     env: ScenarioEnv,
     decide: Decide,
@@ -129,48 +210,40 @@ def run_episode(
 ) -> EpisodeRecord:
     """Play one episode of ``env`` with ``method`` and return its record (``on_step``: see
     :func:`drive`)."""
-    wall = time.perf_counter()
-    env.reset(seed=seed)
-    steps: Counter[str] = Counter()
-    maneuvers: Counter[str] = Counter()
-    fallbacks = 0
-    latencies: list[float] = []
-    trace = Trace()
-    loop = drive(env, trace, on_step)
-    try:
-        next(loop)
-        while True:  # the loop waits for a decision: observe, decide, send it in
-            state = observe(env, method, f"{scenario}:{episode}:{trace.decision_step}")
-            started = time.perf_counter()
-            decision = decide(state)
-            latencies.append(time.perf_counter() - started)
-            steps[decision.step] += 1
-            maneuvers[decision.maneuver] += 1
-            fallbacks += decision.fallback
-            loop.send(decision)
-    except StopIteration:
-        pass
-    decisions = sum(steps.values())
-    p50, p99 = np.percentile(latencies, [50, 99]) * 1e3 if latencies else (None, None)
-    return EpisodeRecord(
-        scenario=scenario,
-        method=method,
-        episode=episode,
-        seed=seed,
-        outcome=trace.outcome,
-        duration=round(float(env.time), 6),
-        decisions=decisions,
-        mean_speed=fmean(trace.speeds),
-        mean_accel=fmean(trace.accels),
-        mean_headway=fmean(trace.headways) if trace.headways else None,
-        steps=dict(steps),
-        maneuvers=dict(maneuvers),
-        fallbacks=fallbacks,
-        decision_ms=1e3 * sum(latencies) / decisions if decisions else 0.0,
-        decision_p50_ms=None if p50 is None else float(p50),
-        decision_p99_ms=None if p99 is None else float(p99),
-        wall_s=time.perf_counter() - wall,
-    )
+    played = Episode(env, scenario, method, episode, seed, on_step)
+    while played.state is not None:  # the loop waits for a decision: decide, send it in
+        started = time.perf_counter()
+        decision = decide(played.state)
+        played.take(decision, time.perf_counter() - started)
+    return played.record()
+
+
+def run_side_by_side(
+    envs: Sequence[ScenarioEnv],
+    decide_many: DecideMany,
+    scenario: str,
+    method: str,
+    episodes: Sequence[tuple[int, int]],
+) -> list[EpisodeRecord]:
+    """Play the ``(episode, seed)`` episodes at once, one on each env of ``envs``: at every
+    round the states of those waiting for a decision go to ``decide_many`` together (one batch
+    message through the service). Each record is the one :func:`run_episode` gives; its
+    decision time is its share of each batch's wait, its wall time from its reset to its end.
+    """
+    if len(envs) < len(episodes):
+        raise ValueError(f"{len(episodes)} episodes side by side need as many envs")
+    playing = [
+        Episode(env, scenario, method, episode, seed)
+        for env, (episode, seed) in zip(envs, episodes, strict=False)
+    ]
+    waiting = playing
+    while waiting := [played for played in waiting if played.state is not None]:
+        started = time.perf_counter()
+        decisions = decide_many([played.state for played in waiting])  # type: ignore[misc]
+        share = (time.perf_counter() - started) / len(waiting)
+        for played, decision in zip(waiting, decisions, strict=True):
+            played.take(decision, share)
+    return [played.record() for played in playing]
 
 
 @dataclass(frozen=True)
@@ -185,10 +258,15 @@ class RunSettings:
     policy_frequency: int | None = None
     time_limit: float | None = None
     """Simulated seconds an episode may last (None: each scenario's own ``TIME_LIMIT``)."""
+    lockstep: int = 1
+    """Episodes a worker plays side by side, decided one batch message per decision step (not
+    in the identity: the rows are the same whatever it is)."""
 
     def __post_init__(self) -> None:
         if self.episodes < 0:
             raise ValueError(f"--episodes must be >= 0, got {self.episodes}")
+        if self.lockstep < 1:
+            raise ValueError(f"--lockstep must be >= 1, got {self.lockstep}")
         if self.time_limit is not None and not (0 < self.time_limit < math.inf):
             raise ValueError(
                 f"--time-limit must be a positive number of seconds, got {self.time_limit}"
@@ -243,15 +321,35 @@ class RunSettings:
         ]
 
 
-def make_player(settings: RunSettings, client: DecisionClient) -> Player:
-    """The player of one worker: each scenario's env made once, episodes decided by ``client``."""
-    envs: dict[str, ScenarioEnv] = {}
+class HighwayPlayer:
+    """The player of one worker: each scenario's envs made once, episodes decided by
+    ``client``; one at a time (``player(task)``) or side by side (:meth:`side_by_side`)."""
 
-    def play(task: Task) -> list[EpisodeRecord]:
-        if task.scenario not in envs:
-            envs[task.scenario] = make_scenario(task.scenario, settings.env_config())
-        env = envs[task.scenario]
-        seed = settings.seed + task.episode
-        return [run_episode(env, client.decide, *task, seed)]
+    def __init__(self, settings: RunSettings, client: DecisionClient) -> None:
+        self.settings = settings
+        self.client = client
+        self._envs: dict[str, list[ScenarioEnv]] = {}
 
-    return play
+    def envs(self, scenario: str, count: int) -> list[ScenarioEnv]:
+        """``count`` envs of ``scenario`` (made on first need, then reused)."""
+        made = self._envs.setdefault(scenario, [])
+        while len(made) < count:
+            made.append(make_scenario(scenario, self.settings.env_config()))
+        return made[:count]
+
+    def __call__(self, task: Task) -> list[EpisodeRecord]:
+        (env,) = self.envs(task.scenario, 1)
+        return [run_episode(env, self.client.decide, *task, self.settings.seed + task.episode)]
+
+    def side_by_side(self, tasks: Sequence[Task]) -> list[list[EpisodeRecord]]:
+        """The tasks (one scenario and method) played at once, each its one row."""
+        scenario, method, _ = tasks[0]
+        episodes = [(task.episode, self.settings.seed + task.episode) for task in tasks]
+        envs = self.envs(scenario, len(tasks))
+        records = run_side_by_side(envs, self.client.decide_many, scenario, method, episodes)
+        return [[record] for record in records]
+
+
+def make_player(settings: RunSettings, client: DecisionClient) -> HighwayPlayer:
+    """The player of one worker (see :class:`HighwayPlayer`)."""
+    return HighwayPlayer(settings, client)

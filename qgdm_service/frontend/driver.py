@@ -171,10 +171,12 @@ def play_run(
     unit: str = "episodes",
     summaries: str | None = None,
     share_settled: bool = False,
+    lockstep: int = 1,
 ) -> int:
     """A front end's ``run`` command: record the run in ``store`` (lock, identity, run.json),
     open its decision service, and play the tasks of ``settings`` not stored yet
-    (``share_settled``: see :func:`run_tasks`).
+    (``share_settled``: see :func:`run_tasks`; ``lockstep``: tasks a worker plays side by side,
+    see :class:`~qgdm_service.frontend.executor.Job`).
 
     Returns the exit code: 0, 130 when interrupted, or 2 after one readable error line (a
     service or store problem, a failed task); the rows already stored are kept either way.
@@ -189,13 +191,15 @@ def play_run(
         print(f"{prog} run: {line}", file=sys.stderr, flush=True)
 
     plan = {**settings.plan(), "workers": executor.workers}
+    if lockstep > 1:
+        plan["lockstep"] = lockstep
     kept = f"finished {unit} are kept in {store.path}"
     try:
         with (
             recording(store, prog, settings.identity(), plan, warn=say) as writing,
             decision_service(options, say) as service,
         ):
-            job = Job(settings, service, make_player)
+            job = Job(settings, service, make_player, lockstep)
             run_tasks(writing, job, settings.tasks(), executor, stream, keys, unit=unit,
                       summaries=summaries, share_settled=share_settled)  # fmt: skip
     except KeyboardInterrupt:

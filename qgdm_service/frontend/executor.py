@@ -6,6 +6,11 @@ A task is one (scenario, method, episode); what it plays is the front end's busi
 opened, to get the function that plays one task into its rows. Everything in a job and a task
 pickles, and a task's rows depend on (task, settings) only, so any executor (this process, a
 pool, a cluster) gives the same rows.
+
+A job's ``lockstep`` lets a worker play several tasks of one (scenario, method) side by side
+(:func:`lockstep_groups`): their decision steps go to the service as one batch message, so one
+round trip serves them all. The player then has a ``side_by_side(tasks)`` method; the rows are
+the same as one task at a time.
 """
 
 from __future__ import annotations
@@ -39,7 +44,9 @@ class TaskResult(NamedTuple):
 
 
 Player = Callable[[Task], Rows | TaskResult]
-"""Plays one task in a worker process: its rows, or a :class:`TaskResult`."""
+"""Plays one task in a worker process: its rows, or a :class:`TaskResult`. A player that can
+play tasks side by side (a job's ``lockstep``) also has ``side_by_side(tasks)``, which gives
+each task's rows or result, in order."""
 
 
 @dataclass(frozen=True)
@@ -52,6 +59,40 @@ class Job:
     """Resolved options (see :func:`qgdm_service.frontend.service.decision_service`)."""
     make_player: Callable[[Any, DecisionClient], Player]
     """A module-level function (pickled by name), called once per worker."""
+    lockstep: int = 1
+    """Tasks of one (scenario, method) a worker plays side by side (1: one at a time)."""
+
+    def __post_init__(self) -> None:
+        if self.lockstep < 1:
+            raise ValueError(f"--lockstep must be >= 1, got {self.lockstep}")
+
+
+Group = tuple[Task, ...]
+"""Tasks a worker plays side by side: consecutive, of one (scenario, method)."""
+
+
+def lockstep_groups(tasks: Sequence[Task], size: int) -> list[Group]:
+    """``tasks`` in order, cut into groups of at most ``size`` consecutive tasks that share
+    their (scenario, method)."""
+    groups: list[list[Task]] = []
+    for task in tasks:
+        last = groups[-1] if groups else None
+        if last and len(last) < size and last[0][:2] == task[:2]:
+            last.append(task)
+        else:
+            groups.append([task])
+    return [tuple(group) for group in groups]
+
+
+def describe(group: Group) -> str:
+    """``scenario / method / episode N`` (or ``episodes N-M``) of a group, for errors."""
+    first, last = group[0], group[-1]
+    episodes = (
+        f"episode {first.episode}"
+        if len(group) == 1
+        else f"episodes {first.episode}-{last.episode}"
+    )
+    return f"{first.scenario} / {first.method} / {episodes}"
 
 
 class TaskError(RuntimeError):
@@ -70,7 +111,7 @@ class Executor(Protocol):
 
 
 class Worker:
-    """One worker's decision client and player: ``worker(task)`` -> (task, its result)."""
+    """One worker: its decision client and player; ``worker(group)`` -> each task, its result."""
 
     def __init__(self, job: Job) -> None:
         try:
@@ -79,15 +120,18 @@ class Worker:
         except Exception as exc:  # no client, or the player cannot be made: no task can run
             raise TaskError(f"cannot start a worker: {exc}") from None
 
-    def __call__(self, task: Task) -> tuple[Task, TaskResult]:
+    def __call__(self, group: Group) -> list[tuple[Task, TaskResult]]:
         try:
-            played = self.play(task)
-            if not isinstance(played, TaskResult):
-                played = TaskResult(list(played))
-            return task, played
+            if len(group) == 1:
+                played = [self.play(group[0])]
+            else:
+                played = list(self.play.side_by_side(group))  # type: ignore[attr-defined]
+            return [
+                (task, result if isinstance(result, TaskResult) else TaskResult(list(result)))
+                for task, result in zip(group, played, strict=True)
+            ]
         except Exception as exc:
-            cause = f"{task.scenario} / {task.method} / episode {task.episode}: {exc}"
-            raise TaskError(cause) from None
+            raise TaskError(f"{describe(group)}: {exc}") from None
 
     def close(self) -> None:
         self.client.close()
@@ -110,12 +154,12 @@ def init_pool_worker(job: Job) -> None:
         _pool_worker = exc
 
 
-def play_in_pool(task: Task) -> tuple[Task, TaskResult]:
-    """Play ``task`` with the worker of :func:`init_pool_worker`."""
+def play_in_pool(group: Group) -> list[tuple[Task, TaskResult]]:
+    """Play ``group`` with the worker of :func:`init_pool_worker`."""
     if isinstance(_pool_worker, TaskError):
         raise _pool_worker
     assert _pool_worker is not None, "init_pool_worker has not run in this process"
-    return _pool_worker(task)
+    return _pool_worker(group)
 
 
 class LocalExecutor:
@@ -127,15 +171,19 @@ class LocalExecutor:
         self.workers = workers
 
     def run(self, job: Job, tasks: Sequence[Task]) -> Iterator[tuple[Task, TaskResult]]:
-        """Each task's result as it finishes; the pool is stopped when the iteration ends."""
-        workers = min(self.workers, len(tasks))
+        """Each task's result as it finishes (a group's together); the pool is stopped when the
+        iteration ends."""
+        groups = lockstep_groups(tasks, job.lockstep)
+        workers = min(self.workers, len(groups))
         if workers <= 1:
             worker = Worker(job)
             try:
-                yield from map(worker, tasks)
+                for group in groups:
+                    yield from worker(group)
             finally:
                 worker.close()
             return
         context = multiprocessing.get_context("spawn")
         with context.Pool(workers, initializer=init_pool_worker, initargs=(job,)) as pool:
-            yield from pool.imap_unordered(play_in_pool, tasks, chunksize=1)
+            for played in pool.imap_unordered(play_in_pool, groups, chunksize=1):
+                yield from played

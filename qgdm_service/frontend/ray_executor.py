@@ -24,7 +24,16 @@ from collections.abc import Callable, Iterator, Sequence
 from types import TracebackType
 from typing import Any
 
-from qgdm_service.frontend.executor import Job, Task, TaskError, TaskResult, Worker
+from qgdm_service.frontend.executor import (
+    Group,
+    Job,
+    Task,
+    TaskError,
+    TaskResult,
+    Worker,
+    describe,
+    lockstep_groups,
+)
 from qgdm_service.frontend.executor_options import RAY_HINT, ExecutorError
 
 MAX_RESTARTS = 3
@@ -52,11 +61,11 @@ class TaskActor:
         except TaskError as exc:
             self.worker = exc
 
-    def play(self, task: Task) -> tuple[Task, TaskResult]:
-        """The result of ``task`` (TaskError if it fails)."""
+    def play(self, group: Group) -> list[tuple[Task, TaskResult]]:
+        """The result of each task of ``group`` (TaskError if it fails)."""
         if isinstance(self.worker, TaskError):
             raise self.worker
-        return self.worker(task)
+        return self.worker(group)
 
     def pid(self) -> int:
         """The actor's process id (tests kill it)."""
@@ -128,7 +137,8 @@ class RayExecutor:
             self._ray = None
 
     def run(self, job: Job, tasks: Sequence[Task]) -> Iterator[tuple[Task, TaskResult]]:
-        """Each task's result as it finishes; the actors are stopped when the iteration ends."""
+        """Each task's result as it finishes (a group's together); the actors are stopped when
+        the iteration ends."""
         ray = self._ray
         if ray is None:
             raise RuntimeError("RayExecutor.run needs the executor open: use it in a with block")
@@ -137,13 +147,14 @@ class RayExecutor:
         actor_class = ray.remote(
             num_cpus=1, max_restarts=MAX_RESTARTS, max_task_retries=MAX_TASK_RETRIES
         )(TaskActor)
-        actors = [actor_class.remote(job) for _ in range(min(self.workers, len(tasks)))]
-        todo = deque(tasks)
-        running: dict[Any, tuple[Any, Task]] = {}
+        groups = lockstep_groups(tasks, job.lockstep)
+        actors = [actor_class.remote(job) for _ in range(min(self.workers, len(groups)))]
+        todo = deque(groups)
+        running: dict[Any, tuple[Any, Group]] = {}
 
         def submit(actor: Any) -> None:
-            task = todo.popleft()
-            running[actor.play.remote(task)] = (actor, task)
+            group = todo.popleft()
+            running[actor.play.remote(group)] = (actor, group)
 
         try:
             for _ in range(IN_FLIGHT):
@@ -152,11 +163,11 @@ class RayExecutor:
                         submit(actor)
             while running:
                 (ready,), _ = ray.wait(list(running), num_returns=1)
-                actor, task = running.pop(ready)
-                result = _result(ray, ready, task)
+                actor, group = running.pop(ready)
+                played = _result(ray, ready, group)
                 if todo:
                     submit(actor)
-                yield result
+                yield from played
         finally:
             for ref in running:
                 ray.cancel(ref)
@@ -176,21 +187,19 @@ def _drop(ray: Any, refs: list[Any]) -> None:
             ray.get(ref)
 
 
-def _result(ray: Any, ref: Any, task: Task) -> tuple[Task, TaskResult]:
-    """The finished result behind ``ref``, or the TaskError saying why there is none."""
+def _result(ray: Any, ref: Any, group: Group) -> list[tuple[Task, TaskResult]]:
+    """The finished results behind ``ref``, or the TaskError saying why there are none."""
     try:
         return ray.get(ref)
     except ray.exceptions.RayTaskError as exc:
         cause = exc.cause
         if isinstance(cause, TaskError):
             raise TaskError(str(cause)) from None
-        raise TaskError(
-            f"{task.scenario} / {task.method} / episode {task.episode}: {cause}"
-        ) from None
+        raise TaskError(f"{describe(group)}: {cause}") from None
     except ray.exceptions.RayActorError as exc:
         raise TaskError(
-            f"{task.scenario} / {task.method} / episode {task.episode}: its Ray worker died"
-            f" {MAX_RESTARTS + 1} times ({type(exc).__name__})"
+            f"{describe(group)}: its Ray worker died {MAX_RESTARTS + 1} times"
+            f" ({type(exc).__name__})"
         ) from None
 
 

@@ -86,11 +86,11 @@ def test_a_merging_ego_switches_to_idm_and_can_succeed():
     assert "success" in outcomes
 
 
-def _run(out, episodes, workers=1, seed=3):
+def _run(out, episodes, workers=1, seed=3, service=("--in-process",), lockstep=1):
     return main([
         "run", "--scenario", "merge-2p,roundabout-2p", "--method", "qgdm-g,idm",
         "--episodes", str(episodes), "--seed", str(seed), "--workers", str(workers),
-        "--in-process", "--out", str(out),
+        *service, "--lockstep", str(lockstep), "--out", str(out),
     ])  # fmt: skip
 
 
@@ -136,6 +136,17 @@ def test_the_same_seed_gives_identical_rows_with_any_number_of_workers(tmp_path)
     assert serial != shifted
 
 
+def test_episodes_side_by_side_give_the_rows_of_one_at_a_time_in_process_and_over_zenoh(tmp_path):
+    assert _run(tmp_path / "serial", 5) == 0
+    assert _run(tmp_path / "side", 5, lockstep=3) == 0
+    assert _run(tmp_path / "zenoh", 5, workers=2, service=("--serve",), lockstep=2) == 0
+    serial = _csv_rows(tmp_path / "serial")
+    assert len(serial) == 20
+    assert _csv_rows(tmp_path / "side") == serial and _csv_rows(tmp_path / "zenoh") == serial
+    side = {r.key(): r for r in ResultsStore(tmp_path / "side").records()}
+    assert all(r.decisions == 0 or r.decision_ms > 0 for r in side.values())
+
+
 def test_a_killed_run_resumes_and_stores_every_episode_exactly_once(tmp_path):
     out = tmp_path / "run"
     args = ["run", "--scenario", "merge-2p", "--method", "qgdm-g,idm", "--episodes", "10",
@@ -171,6 +182,7 @@ def test_a_killed_run_resumes_and_stores_every_episode_exactly_once(tmp_path):
         ["--scenario", "nowhere"],
         ["--method", "best"],
         ["--sim-hz", "10", "--policy-hz", "3"],
+        ["--lockstep", "0"],
     ],
 )
 def test_bad_arguments_are_one_readable_line(tmp_path, capsys, args):

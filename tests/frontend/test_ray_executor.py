@@ -226,7 +226,7 @@ def test_bench_and_cosim_store_the_same_rows_on_ray_as_on_the_local_pool(ray_hea
             "--seed", "21", "--in-process"]  # fmt: skip
     assert bench([*plan, "--out", str(tmp_path / "b-local")]) == 0
     assert bench([*plan, "--out", str(tmp_path / "b-ray"), "--executor", "ray",
-                  "--ray-address", ray_head.address]) == 0  # fmt: skip
+                  "--ray-address", ray_head.address, "--lockstep", "2"]) == 0  # fmt: skip
     local = _store_rows(tmp_path / "b-local")
     assert len(local) == 6 and _store_rows(tmp_path / "b-ray") == local
     runs = ["run", "--network", "merge", "--demand", "low", "--egos", "2", "--warmup", "5",
