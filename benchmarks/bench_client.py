@@ -10,7 +10,9 @@ state echoed once by a raw Zenoh queryable in its own process, then decided in-p
 nothing to the transport). Reported: episodes/s of each path, the share of wall time spent
 waiting for decisions, the service's and the wire's wall time over in-process (``wall x``,
 ``wire x``) and the service's over the wire's (``svc/wire``). Target: the service path costs
-<= 10 % more wall time than in-process, per scenario. Part 2: the merge and roundabout episodes
+<= 10 % more wall time than in-process, per scenario. ``--lockstep K`` plays K episodes side by
+side on every path (as ``qgdm-bench run --lockstep K``): one batch message per decision step
+for all of them, so the wire's round trip is shared. Part 2: the merge and roundabout episodes
 on a pool of one and then two spawned worker processes (in-process decisions; the pool is warmed
 up first, so process start and imports are not timed; two alternating rounds), with the CPU
 the workers got (cores busy = their CPU seconds / wall seconds: below 2 with two workers means
@@ -25,12 +27,12 @@ import multiprocessing
 import os
 import platform
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from importlib.metadata import version
 from pathlib import Path
 
 from benchmarks._wire import WireThenLocal, add_cpu_latency_option, say_cpu_latency
-from qgdm_bench.highway.episode import RunSettings, make_player, run_episode
+from qgdm_bench.highway.episode import RunSettings, make_player, run_episode, run_side_by_side
 from qgdm_bench.highway.scenarios import SCENARIOS, make_scenario
 from qgdm_service.evaluation.metrics import EpisodeRecord
 from qgdm_service.evaluation.rows import CLOCK_COLUMNS
@@ -73,10 +75,18 @@ class PathTotals:
         return self.episodes / self.wall if self.wall else 0.0
 
 
-def _play(scenario: str, decide: Callable, episodes: int, env) -> tuple[list, float]:
-    """Play episodes 0..episodes-1 of ``scenario``; their records and the wall time."""
+def _play(scenario: str, client, episodes: int, envs: list) -> tuple[list, float]:
+    """Play episodes 0..episodes-1 of ``scenario``, ``len(envs)`` side by side (one: one at a
+    time, as ``qgdm-bench run --lockstep``); their records and the wall time."""
     started = time.perf_counter()
-    records = [run_episode(env, decide, scenario, METHOD, e, e) for e in range(episodes)]
+    if len(envs) == 1:
+        records = [run_episode(envs[0], client.decide, scenario, METHOD, e, e)
+                   for e in range(episodes)]  # fmt: skip
+    else:
+        records = []
+        for first in range(0, episodes, len(envs)):
+            group = [(e, e) for e in range(first, min(episodes, first + len(envs)))]
+            records += run_side_by_side(envs, client.decide_many, scenario, METHOD, group)
     return records, time.perf_counter() - started
 
 
@@ -86,10 +96,12 @@ def compare_paths(
     highway_episodes: int,
     rounds: int,
     cpu_latency_us: int | None = None,
+    lockstep: int = 1,
 ) -> list[tuple[str, PathTotals, PathTotals, PathTotals]]:
     """Per scenario: totals of the in-process, the service and the wire path over ``rounds``
     rounds (in turn, the order reversed every other round); ``cpu_latency_us``: the replica's
-    ``--cpu-latency-us`` (machine-wide, so every path runs under it)."""
+    ``--cpu-latency-us`` (machine-wide, so every path runs under it); ``lockstep``: episodes
+    played side by side, one batch message per decision step."""
     results = []
     with (
         EmbeddedService(replica_id="bench-client", cpu_latency_us=cpu_latency_us) as service,
@@ -97,16 +109,16 @@ def compare_paths(
         WireThenLocal() as wire,
         QGDMClient([service.endpoint], timeout=2.0, namespace=service.namespace) as remote,
     ):
-        paths = {"local": local.decide, "service": remote.decide, "wire": wire.decide}
+        paths = {"local": local, "service": remote, "wire": wire}
         for scenario in scenarios:
-            env = make_scenario(scenario)
             count = highway_episodes if scenario == "highway" else episodes
-            for decide in paths.values():  # warm caches (circuits, env) first
-                _play(scenario, decide, 1, env)
+            envs = [make_scenario(scenario) for _ in range(min(lockstep, count))]
+            for client in paths.values():  # warm caches (circuits, envs) first
+                _play(scenario, client, len(envs), envs)
             totals = {name: PathTotals() for name in paths}
             for k in range(rounds):
                 for name in list(paths) if k % 2 == 0 else list(paths)[::-1]:
-                    totals[name].add(*_play(scenario, paths[name], count, env))
+                    totals[name].add(*_play(scenario, paths[name], count, envs))
             results.append((scenario, totals["local"], totals["service"], totals["wire"]))
     return results
 
@@ -175,14 +187,26 @@ def main(argv: list[str]) -> int:
     parser.add_argument(
         "--scenario", action="append", choices=tuple(SCENARIOS), help="default: every scenario"
     )
+    parser.add_argument(
+        "--lockstep",
+        type=int,
+        default=1,
+        metavar="K",
+        help="episodes played side by side on every path, one batch message per decision step"
+        " (qgdm-bench run --lockstep; default 1)",
+    )
     add_cpu_latency_option(parser)
     parser.add_argument("--check", action="store_true", help="exit 1 on any MISS")
     args = parser.parse_args(argv)  # fmt: skip
+    if args.lockstep < 1:
+        parser.error(f"--lockstep must be >= 1, got {args.lockstep}")
     started = time.perf_counter()
     load_before = os.getloadavg()[0]
     print(f"bench_client: qgdm-bench episodes, method {METHOD}, seeds 0.., 10 Hz / 2 Hz; "
           f"highway-env {version('highway-env')}, {platform.python_implementation()} "
           f"{platform.python_version()}, {os.cpu_count()} CPUs")  # fmt: skip
+    if args.lockstep > 1:
+        print(f"episodes side by side: up to {args.lockstep} (one batch message per step)")
     print(f"target: service wall time <= {1 + SERVICE_OVERHEAD:.2f}x in-process per scenario; "
           f"2 workers >= {SCALE_TARGET}x the episodes/s of 1")  # fmt: skip
     print(
@@ -198,6 +222,7 @@ def main(argv: list[str]) -> int:
         args.highway_episodes,
         args.rounds,
         args.cpu_latency_us,
+        args.lockstep,
     ):
         ratio = remote.wall / local.wall
         ok = ratio <= 1 + SERVICE_OVERHEAD and remote.fallbacks == 0
