@@ -20,7 +20,7 @@ DEMO_METHODS := qgdm-g,cg-ms,cor-mp
 demo: $(STAMP)
 	rm -rf $(DEMO_OUT)
 	$(VENV)/bin/qgdm-bench run --serve --scenario all --method $(DEMO_METHODS) \
-		--episodes 6 --seed 0 --workers 2 --out $(DEMO_OUT)
+		--episodes 6 --seed 0 --workers 2 --lockstep 3 --out $(DEMO_OUT)
 	$(VENV)/bin/qgdm-bench report $(DEMO_OUT)
 
 test: $(STAMP)
