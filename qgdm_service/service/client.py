@@ -51,6 +51,8 @@ from .vetting import Expected
 WorldInput = WorldState | Mapping[str, Any] | bytes | bytearray | memoryview | str
 
 RETRY_PAUSE_S = 0.01
+FOLLOWER_JOIN_S = 2.0
+"""s: how long closing a client waits for its liveliness thread to end (it ends at once)."""
 SHARED = "<shared>"
 """Stands for the shared decide key (any replica) where a replica id goes."""
 _ALONE = object()
@@ -197,7 +199,8 @@ class QGDMClient:
         )
         self._session = open_session(config)
         # An open session left at interpreter exit hangs it: close it then at the latest.
-        self._closer = weakref.finalize(self, self._session.close)
+        self._followers: list[threading.Thread] = []
+        self._closer = weakref.finalize(self, _close, self._session, self._followers)
         self._rotation = Rotation(self._probe)
         self._unbatched: set[str] = set()  # replicas that answered a batch: "unsupported_schema"
         self._batch_id = batch_ids()
@@ -206,9 +209,11 @@ class QGDMClient:
         liveliness = self._session.liveliness()
         self._subscriber = liveliness.declare_subscriber(self.keys.alive_glob, history=True)
         # Our own daemon thread, not a Zenoh callback (whose thread would block interpreter exit).
-        threading.Thread(
+        follower = threading.Thread(
             target=self._follow_liveliness, args=(self._subscriber.handler,), daemon=True
-        ).start()
+        )
+        self._followers.append(follower)
+        follower.start()
         for reply in liveliness.get(self.keys.alive_glob, timeout=min(timeout, 1.0)):
             if reply.ok is not None:
                 self._rotation.add(self.keys.replica_of(str(reply.ok.key_expr)))
@@ -420,6 +425,16 @@ class QGDMClient:
             self._session.get(
                 self.keys.replica_status(replica), handler=on_reply, timeout=PROBE_TIMEOUT_S
             )
+
+
+def _close(session: zenoh.Session, followers: list[threading.Thread]) -> None:
+    """Close ``session``, then wait for the threads that read its handlers to end: a daemon
+    thread still inside Zenoh when the interpreter finalises is unwound through Rust frames,
+    which aborts the process ("FATAL: exception not rethrown")."""
+    session.close()
+    for follower in followers:
+        if follower.is_alive() and follower is not threading.current_thread():
+            follower.join(timeout=FOLLOWER_JOIN_S)
 
 
 def _from_zenoh(reply: zenoh.Reply) -> bool:
