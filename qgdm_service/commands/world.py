@@ -24,7 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "decide",
         help="decide for the ego of one world-state message (JSON in, JSON out, in-process)",
-        description="Read one world-state JSON message and print the decision message. Invalid "
+        description="Read one world-state JSON message and print the decision message (a batch "
+        "message: the batch reply, one decision or error per state, docs/protocol.md). Invalid "
         "input: exit code 2 and the structured error as one line of JSON on stderr "
         "(an internal failure: exit code 1, same form).",
     )

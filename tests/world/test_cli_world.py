@@ -9,7 +9,14 @@ from pathlib import Path
 
 import pytest
 
-from qgdm_service.world.schema import DECISION_SCHEMA, ERROR_SCHEMA, MAX_VEHICLES, METHODS
+from qgdm_service.world.schema import (
+    BATCH_REPLY_SCHEMA,
+    BATCH_SCHEMA,
+    DECISION_SCHEMA,
+    ERROR_SCHEMA,
+    MAX_VEHICLES,
+    METHODS,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 QGDM = Path(sys.executable).with_name("qgdm")
@@ -113,13 +120,18 @@ def test_decide_an_example_file(schemas, example):
 
 @pytest.mark.parametrize("method", METHODS)
 def test_decide_every_method_on_every_example_from_stdin(method):
-    for example in EXAMPLES:
-        request = json.loads(example.read_bytes())
-        request["method"] = method
-        done = qgdm("decide", "-", stdin=json.dumps(request).encode())
-        assert done.returncode == 0, (example.stem, done.stderr)
-        decision = json.loads(done.stdout)
+    """One process per method (each start loads the kernels): the examples go in as one batch
+    message, which ``qgdm decide`` answers with one decision per state, in order."""
+    requests = [{**json.loads(example.read_bytes()), "method": method} for example in EXAMPLES]
+    batch = {"schema": BATCH_SCHEMA, "request_id": f"every-{method}", "states": requests}
+    done = qgdm("decide", "-", stdin=json.dumps(batch).encode())
+    assert done.returncode == 0, done.stderr
+    reply = json.loads(done.stdout)
+    assert reply["schema"] == BATCH_REPLY_SCHEMA and len(reply["results"]) == len(EXAMPLES)
+    for request, decision in zip(requests, reply["results"], strict=True):
+        assert decision["schema"] == DECISION_SCHEMA, (request["request_id"], decision)
         assert (decision["method"], decision["ego_id"]) == (method, request["ego_id"])
+        assert decision["request_id"] == request["request_id"]
 
 
 def test_decide_pretty_prints():
