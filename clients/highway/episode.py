@@ -4,7 +4,8 @@ One episode (:func:`run_episode`): reset the scenario with the episode's seed; a
 step (policy frequency) draw the IVs' actions, and while the ego's maneuver is open observe the
 world, ask the decider, apply the decision; then advance the simulation frame by frame. The loop
 itself is :func:`drive`, which waits for each decision: the Gymnasium environments
-(:mod:`.maneuver_env`) drive the same loop with an agent's maneuvers. Ends:
+(:mod:`.maneuver_env`) drive the same loop with an agent's maneuvers, and :class:`Episode` holds
+one episode in play, so that :func:`run_side_by_side` decides several in one batch. Ends:
 
 * ``collision``: the ego crashed (into a vehicle or the obstacle closing the acceleration lane);
 * ``success``: the ego reached the goal (merged and x >= 370 m; 10 m down the exit road;
