@@ -198,9 +198,11 @@ class QGDMClient:
             default_connect=[DEFAULT_ENDPOINT],
         )
         self._session = open_session(config)
+        # Our own daemon thread (started below), not a Zenoh callback (whose thread would block
+        # interpreter exit).
+        follower = threading.Thread(target=self._follow_liveliness, daemon=True)
         # An open session left at interpreter exit hangs it: close it then at the latest.
-        self._followers: list[threading.Thread] = []
-        self._closer = weakref.finalize(self, _close, self._session, self._followers)
+        self._closer = weakref.finalize(self, _close, self._session, follower)
         self._rotation = Rotation(self._probe)
         self._unbatched: set[str] = set()  # replicas that answered a batch: "unsupported_schema"
         self._batch_id = batch_ids()
@@ -208,11 +210,6 @@ class QGDMClient:
         self.rejected_replies = 0  # replies that did not fit their request: never returned
         liveliness = self._session.liveliness()
         self._subscriber = liveliness.declare_subscriber(self.keys.alive_glob, history=True)
-        # Our own daemon thread, not a Zenoh callback (whose thread would block interpreter exit).
-        follower = threading.Thread(
-            target=self._follow_liveliness, args=(self._subscriber.handler,), daemon=True
-        )
-        self._followers.append(follower)
         follower.start()
         for reply in liveliness.get(self.keys.alive_glob, timeout=min(timeout, 1.0)):
             if reply.ok is not None:
@@ -352,9 +349,9 @@ class QGDMClient:
             decisions.append(result)
         return decisions
 
-    def _follow_liveliness(self, samples: zenoh.handlers.Handler) -> None:
+    def _follow_liveliness(self) -> None:
         """Track replicas appearing and disappearing until the session closes."""
-        for sample in samples:
+        for sample in self._subscriber.handler:
             replica = self.keys.replica_of(str(sample.key_expr))
             if sample.kind == zenoh.SampleKind.PUT:
                 self._unbatched.discard(replica)  # it may have been upgraded
@@ -427,14 +424,13 @@ class QGDMClient:
             )
 
 
-def _close(session: zenoh.Session, followers: list[threading.Thread]) -> None:
-    """Close ``session``, then wait for the threads that read its handlers to end: a daemon
-    thread still inside Zenoh when the interpreter finalises is unwound through Rust frames,
-    which aborts the process ("FATAL: exception not rethrown")."""
+def _close(session: zenoh.Session, follower: threading.Thread) -> None:
+    """Close ``session``, then wait for the thread that reads its liveliness handler to end: a
+    daemon thread still inside Zenoh when the interpreter finalises is unwound through Rust
+    frames, which aborts the process ("FATAL: exception not rethrown")."""
     session.close()
-    for follower in followers:
-        if follower.is_alive() and follower is not threading.current_thread():
-            follower.join(timeout=FOLLOWER_JOIN_S)
+    if follower.is_alive() and follower is not threading.current_thread():
+        follower.join(timeout=FOLLOWER_JOIN_S)
 
 
 def _from_zenoh(reply: zenoh.Reply) -> bool:
