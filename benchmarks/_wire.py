@@ -21,7 +21,7 @@ from pathlib import Path
 import zenoh
 
 from qgdm_service.service import InProcessClient
-from qgdm_service.service.client import WorldInput, reply_spin, to_payload
+from qgdm_service.service.client import Pending, WorldInput, reply_spin, to_payload
 from qgdm_service.service.embedded import free_loopback_port
 from qgdm_service.service.transport import build_config, first_reply, open_session
 from qgdm_service.world.codec import encode_batch
@@ -88,6 +88,9 @@ class WireThenLocal:
     interface (``decide``, ``decide_many``): each call's message crosses the echo, then the
     in-process client decides it."""
 
+    overlaps = True
+    """:meth:`submit_many` returns while its message crosses the echo (as the service's client)."""
+
     def __init__(self) -> None:
         self.endpoint = f"tcp/127.0.0.1:{free_loopback_port()}"
         self._processes: list[subprocess.Popen] = []
@@ -126,19 +129,37 @@ class WireThenLocal:
     def decide_many(self, states: Iterable[WorldInput]) -> list[DecisionMsg]:
         """Many world states: one batch message echoed (one state: the state), then decided
         in-process."""
+        return self.submit_many(states).result()
+
+    def submit_many(self, states: Iterable[WorldInput]) -> Pending:
+        """:meth:`decide_many`'s message sent to the echo now; :meth:`Pending.result` waits
+        for the echo, then decides in-process (the wire overlaps the caller's work, as the
+        service's does with :meth:`QGDMClient.submit_many`)."""
         states = list(states)
         payloads = [to_payload(state) for state in states]
         if len(payloads) == 1:
-            self._echo(payloads[0])
+            replies = self._send(payloads[0])
         elif payloads:
-            self._echo(encode_batch(payloads, "wire"), len(payloads))
-        return self._local.decide_many(states)
+            replies = self._send(encode_batch(payloads, "wire"))
 
-    def _echo(self, payload: bytes, states: int = 1) -> None:
-        """Send ``payload`` (``states`` world states) through the echo; waited for as the
-        service's client waits for its reply (polling first, as it does for few states)."""
+        def complete() -> list[DecisionMsg]:
+            if payloads:
+                self._wait(replies, len(payloads))
+            return self._local.decide_many(states)
+
+        return Pending(complete)
+
+    def _echo(self, payload: bytes) -> None:
+        """Send one world state through the echo and wait for it."""
+        self._wait(self._send(payload), 1)
+
+    def _send(self, payload: bytes) -> zenoh.handlers.Handler:
         assert self._session is not None, "use WireThenLocal in a with block"
-        replies = self._session.get(ECHO_KEY, payload=payload, timeout=ECHO_TIMEOUT_S)
+        return self._session.get(ECHO_KEY, payload=payload, timeout=ECHO_TIMEOUT_S)
+
+    def _wait(self, replies: zenoh.handlers.Handler, states: int) -> None:
+        """Wait for the echo of a message of ``states`` world states as the service's client
+        waits for its reply (polling first, as it does for few states)."""
         reply = first_reply(replies, reply_spin(states))
         if reply is None or reply.ok is None:
             raise RuntimeError("the raw echo did not answer")

@@ -11,8 +11,9 @@ nothing to the transport). Reported: episodes/s of each path, the share of wall 
 waiting for decisions, the service's and the wire's wall time over in-process (``wall x``,
 ``wire x``) and the service's over the wire's (``svc/wire``). Target: the service path costs
 <= 10 % more wall time than in-process, per scenario. ``--lockstep K`` plays K episodes side by
-side on every path (as ``qgdm-bench run --lockstep K``): one batch message per decision step
-for all of them, so the wire's round trip is shared. Part 2: the merge and roundabout episodes
+side on every path (as ``qgdm-bench run --lockstep K``): their states go out in batch
+messages, so the wire's round trip is shared, and over Zenoh (the service, the wire) half of them
+simulate while the other half's batch is out. Part 2: the merge and roundabout episodes
 on a pool of one and then two spawned worker processes (in-process decisions; the pool is warmed
 up first, so process start and imports are not timed; two alternating rounds), with the CPU
 the workers got (cores busy = their CPU seconds / wall seconds: below 2 with two workers means
@@ -86,7 +87,7 @@ def _play(scenario: str, client, episodes: int, envs: list) -> tuple[list, float
         records = []
         for first in range(0, episodes, len(envs)):
             group = [(e, e) for e in range(first, min(episodes, first + len(envs)))]
-            records += run_side_by_side(envs, client.decide_many, scenario, METHOD, group)
+            records += run_side_by_side(envs, client, scenario, METHOD, group)
     return records, time.perf_counter() - started
 
 
@@ -101,7 +102,7 @@ def compare_paths(
     """Per scenario: totals of the in-process, the service and the wire path over ``rounds``
     rounds (in turn, the order reversed every other round); ``cpu_latency_us``: the replica's
     ``--cpu-latency-us`` (machine-wide, so every path runs under it); ``lockstep``: episodes
-    played side by side, one batch message per decision step."""
+    played side by side, in batch messages (two in flight over Zenoh)."""
     results = []
     with (
         EmbeddedService(replica_id="bench-client", cpu_latency_us=cpu_latency_us) as service,
@@ -192,8 +193,8 @@ def main(argv: list[str]) -> int:
         type=int,
         default=1,
         metavar="K",
-        help="episodes played side by side on every path, one batch message per decision step"
-        " (qgdm-bench run --lockstep; default 1)",
+        help="episodes played side by side on every path, in batch messages, two in flight over"
+        " Zenoh (qgdm-bench run --lockstep; default 1)",
     )
     add_cpu_latency_option(parser)
     parser.add_argument("--check", action="store_true", help="exit 1 on any MISS")
@@ -206,7 +207,7 @@ def main(argv: list[str]) -> int:
           f"highway-env {version('highway-env')}, {platform.python_implementation()} "
           f"{platform.python_version()}, {os.cpu_count()} CPUs")  # fmt: skip
     if args.lockstep > 1:
-        print(f"episodes side by side: up to {args.lockstep} (one batch message per step)")
+        print(f"episodes side by side: up to {args.lockstep} (two batches in flight over Zenoh)")
     print(f"target: service wall time <= {1 + SERVICE_OVERHEAD:.2f}x in-process per scenario; "
           f"2 workers >= {SCALE_TARGET}x the episodes/s of 1")  # fmt: skip
     print(

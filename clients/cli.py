@@ -266,9 +266,10 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     run.add_argument(
         "--lockstep", type=int, default=1, metavar="K",
-        help="episodes each worker plays side by side (default 1): at every decision step the"
-        " states of all K go to the service as one batch message, so one round trip serves K"
-        " decisions; the rows are the same whatever K is (not part of the run's identity)",
+        help="episodes each worker plays side by side (default 1): their states go to the"
+        " service in batch messages, so one round trip serves many decisions, and half of them"
+        " simulate while the service decides the other half; the rows are the same whatever K"
+        " is (not part of the run's identity)",
     )  # fmt: skip
     run.add_argument("--quiet", action="store_true", help="no count and progress lines")
     run.add_argument(

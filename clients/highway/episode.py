@@ -5,7 +5,8 @@ step (policy frequency) draw the IVs' actions, and while the ego's maneuver is o
 world, ask the decider, apply the decision; then advance the simulation frame by frame. The loop
 itself is :func:`drive`, which waits for each decision: the Gymnasium environments
 (:mod:`.maneuver_env`) drive the same loop with an agent's maneuvers, and :class:`Episode` holds
-one episode in play, so that :func:`run_side_by_side` decides several in one batch. Ends:
+one episode in play, so that :func:`run_side_by_side` decides several in one batch (and
+simulates some while the service decides others). Ends:
 
 * ``collision``: the ego crashed (into a vehicle or the obstacle closing the acceleration lane);
 * ``success``: the ego reached the goal (merged and x >= 370 m; 10 m down the exit road;
@@ -23,10 +24,11 @@ from __future__ import annotations
 
 import math
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field
 from statistics import fmean
+from typing import Protocol
 
 import numpy as np
 
@@ -42,6 +44,7 @@ from qgdm_service.evaluation.metrics import EpisodeRecord
 from qgdm_service.frontend.executor import Task
 from qgdm_service.frontend.measures import COLLISION, HEADWAY_RANGE, STUCK, SUCCESS, TIMEOUT
 from qgdm_service.frontend.service import DecisionClient
+from qgdm_service.service.client import Pending
 from qgdm_service.world.schema import DecisionMsg, WorldState
 
 STUCK_SPEED = 0.5
@@ -50,7 +53,15 @@ STUCK_TIME = 8.0
 """s: standing still this long in a row ends the episode as ``stuck``."""
 
 Decide = Callable[[WorldState], DecisionMsg]
-DecideMany = Callable[[list[WorldState]], list[DecisionMsg]]
+
+
+class Submitter(Protocol):
+    """What :func:`run_side_by_side` decides with: a client's ``submit_many``, and whether it
+    returns before the decisions are made (``overlaps``)."""
+
+    overlaps: bool
+
+    def submit_many(self, states: list[WorldState]) -> Pending: ...
 
 
 def _headway(env: ScenarioEnv) -> float | None:
@@ -221,15 +232,18 @@ def run_episode(
 
 def run_side_by_side(
     envs: Sequence[ScenarioEnv],
-    decide_many: DecideMany,
+    client: Submitter,
     scenario: str,
     method: str,
     episodes: Sequence[tuple[int, int]],
 ) -> list[EpisodeRecord]:
-    """Play the ``(episode, seed)`` episodes at once, one on each env of ``envs``: at every
-    round the states of those waiting for a decision go to ``decide_many`` together (one batch
-    message through the service). Each record is the one :func:`run_episode` gives; its
-    decision time is its share of each batch's wait, its wall time from its reset to its end.
+    """Play the ``(episode, seed)`` episodes at once, one on each env of ``envs``, their
+    states decided in batches (one batch message through the service). A ``client`` that
+    overlaps (:meth:`QGDMClient.submit_many`) has two batches in flight: while the service
+    decides one, the episodes of the other take their decisions and simulate on to their next
+    states; otherwise every state waiting goes in one batch. Each record is the one
+    :func:`run_episode` gives; its decision time is its share of what submitting and waiting
+    for each of its batches cost, its wall time from its reset to its end.
     """
     if len(envs) < len(episodes):
         raise ValueError(f"{len(episodes)} episodes side by side need as many envs")
@@ -237,13 +251,31 @@ def run_side_by_side(
         Episode(env, scenario, method, episode, seed)
         for env, (episode, seed) in zip(envs, episodes, strict=False)
     ]
-    waiting = playing
-    while waiting := [played for played in waiting if played.state is not None]:
+    in_flight: deque[tuple[list[Episode], Pending, float]] = deque()
+
+    def submit(batch: list[Episode]) -> None:
         started = time.perf_counter()
-        decisions = decide_many([played.state for played in waiting])  # type: ignore[misc]
-        share = (time.perf_counter() - started) / len(waiting)
-        for played, decision in zip(waiting, decisions, strict=True):
+        pending = client.submit_many([played.state for played in batch])  # type: ignore[misc]
+        in_flight.append((batch, pending, time.perf_counter() - started))
+
+    def submit_waiting(batch: list[Episode]) -> None:
+        """Submit the episodes of ``batch`` still playing; in two batches if the client
+        overlaps and none other is in flight (one is decided while the other simulates)."""
+        waiting = [played for played in batch if played.state is not None]
+        halves = [waiting[: len(waiting) // 2], waiting[len(waiting) // 2 :]]
+        for part in halves if client.overlaps and not in_flight else [waiting]:
+            if part:
+                submit(part)
+
+    submit_waiting(playing)
+    while in_flight:
+        batch, pending, cost = in_flight.popleft()
+        started = time.perf_counter()
+        decisions = pending.result()
+        share = (cost + time.perf_counter() - started) / len(batch)
+        for played, decision in zip(batch, decisions, strict=True):
             played.take(decision, share)
+        submit_waiting(batch)
     return [played.record() for played in playing]
 
 
@@ -347,7 +379,7 @@ class HighwayPlayer:
         scenario, method, _ = tasks[0]
         episodes = [(task.episode, self.settings.seed + task.episode) for task in tasks]
         envs = self.envs(scenario, len(tasks))
-        records = run_side_by_side(envs, self.client.decide_many, scenario, method, episodes)
+        records = run_side_by_side(envs, self.client, scenario, method, episodes)
         return [[record] for record in records]
 
 

@@ -1,6 +1,6 @@
 """The decision service on Zenoh: the replica (``server``) and its clients (``client``)."""
 
-from .client import DecisionError, InProcessClient, QGDMClient, ServiceUnavailable
+from .client import DecisionError, InProcessClient, Pending, QGDMClient, ServiceUnavailable
 from .fallback import FALLBACK_ACCEL, fallback_decision
 from .transport import DEFAULT_ENDPOINT, DEFAULT_NAMESPACE, ConfigError, Keys
 
@@ -12,6 +12,7 @@ __all__ = [
     "DecisionError",
     "InProcessClient",
     "Keys",
+    "Pending",
     "QGDMClient",
     "ServiceUnavailable",
     "fallback_decision",

@@ -108,9 +108,48 @@ def _single(decide_many: Callable[..., list[DecisionMsg]], state: WorldInput, *a
         raise DecisionError(exc.error) from None
 
 
+class Pending:
+    """Decisions asked for and not read yet (:meth:`QGDMClient.submit_many`): :meth:`result`
+    waits for them, within the deadline that started at submission."""
+
+    def __init__(self, complete: Callable[[], list[DecisionMsg]]) -> None:
+        self._complete: Callable[[], list[DecisionMsg]] | None = complete
+        self._outcome: list[DecisionMsg] | DecisionError | None = None
+
+    @classmethod
+    def done(cls, decisions: list[DecisionMsg]) -> Pending:
+        """Decisions already made."""
+        return cls(lambda: decisions)
+
+    @classmethod
+    def failed(cls, error: DecisionError) -> Pending:
+        """A batch already known to hold a rejected state."""
+
+        def complete() -> list[DecisionMsg]:
+            raise error
+
+        return cls(complete)
+
+    def result(self) -> list[DecisionMsg]:
+        """The decisions, in order (the same list at every call); raise
+        :class:`DecisionError` for the first state the service rejected."""
+        if self._complete is not None:
+            complete, self._complete = self._complete, None
+            try:
+                self._outcome = complete()
+            except DecisionError as exc:
+                self._outcome = exc
+        if isinstance(self._outcome, DecisionError):
+            raise self._outcome
+        return self._outcome  # type: ignore[return-value]  # set by the first call
+
+
 class InProcessClient:
     """The service's request handling called directly (no network), with the client interface:
     the same messages (a batch for :meth:`decide_many`) through ``handler.handle``."""
+
+    overlaps = False
+    """:meth:`submit_many` decides before it returns: nothing to do in the meantime."""
 
     def __init__(self) -> None:
         self._ids = batch_ids()
@@ -131,6 +170,17 @@ class InProcessClient:
 
     def decide_many(self, states: Iterable[WorldInput]) -> list[DecisionMsg]:
         """Decide every state; raise :class:`DecisionError` for the first rejected one."""
+        return self.submit_many(states).result()
+
+    def submit_many(self, states: Iterable[WorldInput]) -> Pending:
+        """:meth:`decide_many` as :meth:`QGDMClient.submit_many` offers it: decided now (there
+        is no other process to overlap with), read with :meth:`Pending.result`."""
+        try:
+            return Pending.done(self._decide_all(states))
+        except DecisionError as exc:
+            return Pending.failed(exc)
+
+    def _decide_all(self, states: Iterable[WorldInput]) -> list[DecisionMsg]:
         payloads = [to_payload(state) for state in states]
         expected = [Expected.of(payload) for payload in payloads]
         results: list[DecisionMsg | DecisionError | None] = [None] * len(payloads)
@@ -168,6 +218,9 @@ class QGDMClient:
     poll holds the interpreter lock, so a program whose other threads must not wait that long
     passes 0). Only messages of at most ``SPIN_STATES`` states poll.
     """
+
+    overlaps = True
+    """:meth:`submit_many` returns while the replicas decide: the caller may work meanwhile."""
 
     def __init__(
         self,
@@ -249,6 +302,16 @@ class QGDMClient:
         The deadline applies to the call. Raises :class:`DecisionError` for the first state
         the service rejected (after all were answered).
         """
+        return self.submit_many(states, timeout).result()
+
+    def submit_many(self, states: Iterable[WorldInput], timeout: float | None = None) -> Pending:
+        """Send :meth:`decide_many`'s messages and return at once; :meth:`Pending.result`
+        gathers the replies (retrying, falling back) within the deadline, which starts now.
+
+        In between the caller is free, e.g. to simulate other egos while the replicas decide
+        these (read one pending result before the next retry matters: a reply waits in its
+        query's channel, but a retry is sent only when ``result`` is called).
+        """
         started = time.monotonic()
         budget = self.timeout if timeout is None else timeout
         payloads = [to_payload(state) for state in states]
@@ -263,35 +326,43 @@ class QGDMClient:
         to_send = [i for i, e in enumerate(expected) if e is not None]
         parts = len(self._rotation.active())
         queries = plan(to_send, payloads, expected, parts, self._batch_id)  # type: ignore[arg-type]
-        self._exchange(queries, payloads, results, started + budget)
-        return self._finish(results, payloads, started, budget)
+        sent = self._send_round(queries, payloads, started + budget)
 
-    def _exchange(
+        def complete() -> list[DecisionMsg]:
+            self._gather_all(sent, payloads, results, started + budget)
+            return self._finish(results, payloads, started, budget)
+
+        return Pending(complete)
+
+    def _send_round(
+        self, todo: list[Query], payloads: list[bytes], deadline: float
+    ) -> list[tuple[Query, str, zenoh.handlers.Handler]]:
+        """Send each query to a replica it has not tried yet (none once the deadline passed)."""
+        remaining = deadline - time.monotonic()
+        sent: list[tuple[Query, str, zenoh.handlers.Handler]] = []
+        if remaining <= 0:
+            return sent
+        for query in todo:
+            replica = self._pick(query.tried)
+            if replica is None:
+                continue
+            query.tried.add(replica)
+            attempt = remaining if self._last_candidate(query.tried) else remaining / 2
+            alone = query.batch_id is not None and replica in self._unbatched
+            for part in query.singles(payloads, query.tried) if alone else [query]:
+                sent.append((part, replica, self._send(replica, part.payload, attempt)))
+        return sent
+
+    def _gather_all(
         self,
-        queries: list[Query],
+        sent: list[tuple[Query, str, zenoh.handlers.Handler]],
         payloads: list[bytes],
         results: list[DecisionMsg | DecisionError | None],
         deadline: float,
     ) -> None:
-        """Send every query, gather the replies, retry the unanswered elsewhere until the
-        deadline; store each state's outcome in ``results``."""
-        todo = queries
-        while todo:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                break
-            sent = []
-            for query in todo:
-                replica = self._pick(query.tried)
-                if replica is None:
-                    continue
-                query.tried.add(replica)
-                attempt = remaining if self._last_candidate(query.tried) else remaining / 2
-                alone = query.batch_id is not None and replica in self._unbatched
-                for part in query.singles(payloads, query.tried) if alone else [query]:
-                    sent.append((part, replica, self._send(replica, part.payload, attempt)))
-            if not sent:
-                break
+        """Gather the replies to ``sent``, retry the unanswered elsewhere until the deadline;
+        store each state's outcome in ``results``."""
+        while sent:
             todo = []
             for query, replica, replies in sent:
                 outcomes = self._outcomes(replica, replies, query)
@@ -306,6 +377,7 @@ class QGDMClient:
                 self._pause(deadline)
                 for query in todo:
                     query.tried.clear()
+            sent = self._send_round(todo, payloads, deadline)
 
     def status(self, timeout: float | None = None) -> list[dict[str, Any]]:
         """The status object of every replica that answers within ``timeout``, by replica id."""

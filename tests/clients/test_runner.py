@@ -11,7 +11,13 @@ from pathlib import Path
 import pytest
 
 from qgdm_bench.cli import main
-from qgdm_bench.highway.episode import STUCK_TIME, RunSettings, make_player, run_episode
+from qgdm_bench.highway.episode import (
+    STUCK_TIME,
+    RunSettings,
+    make_player,
+    run_episode,
+    run_side_by_side,
+)
 from qgdm_bench.highway.scenarios import make_scenario
 from qgdm_bench.highway.vehicles import RandomIV
 from qgdm_service.evaluation.rows import CLOCK_COLUMNS
@@ -19,6 +25,7 @@ from qgdm_service.evaluation.store import ResultsStore
 from qgdm_service.frontend.driver import run_tasks
 from qgdm_service.frontend.executor import Job, LocalExecutor, TaskError
 from qgdm_service.frontend.service import ServiceOptions
+from qgdm_service.service.client import InProcessClient
 from qgdm_service.world.schema import DecisionMsg
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -145,6 +152,52 @@ def test_episodes_side_by_side_give_the_rows_of_one_at_a_time_in_process_and_ove
     assert _csv_rows(tmp_path / "side") == serial and _csv_rows(tmp_path / "zenoh") == serial
     side = {r.key(): r for r in ResultsStore(tmp_path / "side").records()}
     assert all(r.decisions == 0 or r.decision_ms > 0 for r in side.values())
+
+
+class WatchedClient:
+    """The in-process client, watching the batches in flight: which episodes, how many (as a
+    client that overlaps: what the service's client does)."""
+
+    overlaps = True
+
+    def __init__(self) -> None:
+        self.local = InProcessClient()
+        self.in_flight: list[set[str]] = []
+        self.most_in_flight = 0
+        self.batches = 0
+
+    def submit_many(self, states):
+        episodes = {state.request_id.rsplit(":", 1)[0] for state in states}
+        assert len(episodes) == len(states)  # one state per episode in a batch
+        assert all(not episodes & other for other in self.in_flight)  # and in one batch only
+        self.in_flight.append(episodes)
+        self.most_in_flight = max(self.most_in_flight, len(self.in_flight))
+        self.batches += 1
+        pending = self.local.submit_many(states)
+        watched = self
+
+        class Watched:
+            def result(self):
+                watched.in_flight.remove(episodes)
+                return pending.result()
+
+        return Watched()
+
+
+def test_side_by_side_play_keeps_two_batches_in_flight_and_the_rows_of_one_at_a_time():
+    envs = [make_scenario("merge-2p") for _ in range(5)]
+    episodes = [(e, 10 + e) for e in range(5)]
+    watched = WatchedClient()
+    side = run_side_by_side(envs, watched, "merge-2p", "qgdm-g", episodes)
+    alone = [run_episode(envs[0], InProcessClient().decide, "merge-2p", "qgdm-g", e, s)
+             for e, s in episodes]  # fmt: skip
+    assert [_comparable(r) for r in side] == [_comparable(r) for r in alone]
+    assert watched.most_in_flight == 2 and not watched.in_flight
+    assert watched.batches < sum(r.decisions for r in alone)  # batches of several episodes
+
+
+def _comparable(record) -> tuple:
+    return tuple(getattr(record, f) for f in record.__struct_fields__ if f not in CLOCK_COLUMNS)
 
 
 def test_a_killed_run_resumes_and_stores_every_episode_exactly_once(tmp_path):

@@ -182,3 +182,25 @@ def test_plan_shares_states_out_within_the_message_limits():
 def _padded(size: int) -> bytes:
     """The merge state with an unknown field of ``size`` bytes."""
     return MERGE.rstrip()[:-1] + b', "pad": "' + b"x" * size + b'"}'
+
+
+def test_submitted_batches_are_in_flight_together_and_read_later(shared_replica):
+    """submit_many returns at once; two batches submitted before either is read are answered
+    as in-process; a reply read after the deadline still counts (it waited in its channel);
+    a rejection is raised by result(), not by the submission."""
+    group, replica = shared_replica
+    expected = [_comparable(InProcessClient().decide(MERGE))] * 3
+    with QGDMClient([replica.endpoint], timeout=0.5, namespace=group.namespace) as c:
+        _wait_for(c, ["shared"])
+        first = c.submit_many([MERGE] * 3)
+        second = c.submit_many([MERGE, UNKNOWN_METHOD])
+        time.sleep(0.7)  # past the deadline of both: their replies came in long before
+        decisions = first.result()
+        assert [_comparable(d) for d in decisions] == expected and first.result() is decisions
+        with pytest.raises(DecisionError) as caught:
+            second.result()
+        assert (caught.value.index, caught.value.error.code) == (1, "unknown_method")
+        assert c.retries == 0
+    local = InProcessClient().submit_many([MERGE, UNKNOWN_METHOD])  # decided, not yet raised
+    with pytest.raises(DecisionError):
+        local.result()
