@@ -29,6 +29,7 @@ from qgdm_service.world.schema import DecisionMsg
 
 ROOT = Path(__file__).resolve().parent.parent
 ECHO_KEY = "qgdm-bench/echo"
+BARE_KEY = "qgdm-bench/bare"
 READY_TIMEOUT_S = 20.0
 ECHO_TIMEOUT_S = 2.0
 
@@ -41,6 +42,28 @@ def serve_echo(listen: str) -> None:
     for query in queryable.handler:
         with query:
             query.reply(ECHO_KEY, query.payload.to_bytes() if query.payload else b"")
+
+
+def serve_bare_decider(listen: str) -> None:
+    """A bare decider: one queryable whose only code is ``handle`` and its reply, in its own
+    process, set up as a replica is (kernels loaded, the same collector settings), but without
+    the replica's workers, counters, token and checks. The service minus this is the service's
+    own cost; this minus the echo is what deciding in another process costs."""
+    import gc
+
+    from qgdm_service.service.server import GC_THRESHOLDS
+    from qgdm_service.world.decide import load_kernels
+    from qgdm_service.world.handler import handle
+
+    session = open_session(build_config(listen=[listen]))
+    load_kernels()
+    gc.freeze()
+    gc.set_threshold(*GC_THRESHOLDS)
+    queryable = session.declare_queryable(BARE_KEY, zenoh.handlers.FifoChannel(4096), complete=True)
+    print("bare decider: ready", flush=True)
+    for query in queryable.handler:
+        with query:
+            query.reply(BARE_KEY, handle(query.payload.to_bytes() if query.payload else b"")[0])
 
 
 def add_cpu_latency_option(parser: argparse.ArgumentParser) -> None:
@@ -80,6 +103,12 @@ def start_ready(command: list[str], processes: list[subprocess.Popen]) -> subpro
 def start_echo(listen: str, processes: list[subprocess.Popen]) -> subprocess.Popen:
     """A raw echo server process listening on ``listen``, once ready."""
     code = f"from benchmarks._wire import serve_echo; serve_echo({listen!r})"
+    return start_ready([sys.executable, "-c", code], processes)
+
+
+def start_bare_decider(listen: str, processes: list[subprocess.Popen]) -> subprocess.Popen:
+    """A bare decider process (:func:`serve_bare_decider`) listening on ``listen``, once ready."""
+    code = f"from benchmarks._wire import serve_bare_decider; serve_bare_decider({listen!r})"
     return start_ready([sys.executable, "-c", code], processes)
 
 

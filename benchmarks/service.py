@@ -1,15 +1,19 @@
 """Benchmark of the decision service over Zenoh against a raw Zenoh echo and against deciding
 in-process, in the same run.
 
-Starts a raw echo server (a Zenoh queryable replying its payload) and ``qgdm serve`` replicas as
-separate processes on 127.0.0.1, then measures with ``examples/world/merge-2p.json``, in
-interleaved rounds (echo, service, in-process, one after the other, so load on the shared
-machine hits all three alike): one decision's round trip (p50 / p99), a batch of ``--batch``
-states per call (``decide_many``) per decision, sustained throughput with one and four client
-threads against one and then two replicas, and each replica's RSS. Targets: decision p50 <=
-in-process p50 + 1.3x echo p50 (the service costs little more than the wire), p99 <= in-process
-p99 + 4x echo p99; a batch of 50 <= 1.25x the in-process cost per decision; >= 10,000
-decisions/s from one replica with batches of 50; two replicas >= 1.6x one; RSS <= 200 MB.
+Starts a raw echo server (a Zenoh queryable replying its payload), a bare decider (a queryable
+that only calls ``handle``: :func:`~benchmarks._wire.serve_bare_decider`) and ``qgdm serve``
+replicas as separate processes on 127.0.0.1, then measures with
+``examples/world/merge-2p.json``, in interleaved rounds (echo, bare decider, service,
+in-process, one after the other, so load on the shared machine hits them alike): one decision's
+round trip (p50 / p99; the bare decider splits what the service adds to the echo and
+in-process into what deciding in another process costs and what the service's own code does),
+a batch of ``--batch`` states per call (``decide_many``) per decision, sustained throughput
+with one and four client threads against one and then two replicas, and each replica's RSS.
+Targets: decision p50 <= in-process p50 + 1.3x echo p50 (the service costs little more than the
+wire), p99 <= in-process p99 + 4x echo p99; a batch of 50 <= 1.25x the in-process cost per
+decision; >= 10,000 decisions/s from one replica with batches of 50; two replicas >= 1.6x one;
+RSS <= 200 MB.
 ``--oversized-mb N`` then sends one N MB query to a replica while another client keeps deciding:
 its peak RSS must grow by <= 32 MB (Zenoh drops the message as it arrives) and the other
 client's slowest decision take <= 0.1 s. ``--check`` exits 1 on a MISS.
@@ -32,9 +36,11 @@ import numpy as np
 import zenoh
 
 from benchmarks._wire import (
+    BARE_KEY,
     ECHO_KEY,
     add_cpu_latency_option,
     say_cpu_latency,
+    start_bare_decider,
     start_echo,
     start_ready,
 )
@@ -192,6 +198,19 @@ def _echo_batch(session: zenoh.Session, batch: int) -> Callable[[], int]:
     return call
 
 
+def _bare_decision(session: zenoh.Session) -> Callable[[], None]:
+    """One decision by the bare decider (:func:`~benchmarks._wire.serve_bare_decider`), its
+    reply waited for as the service's client waits."""
+    spin = reply_spin(1)
+
+    def call() -> None:
+        reply = first_reply(session.get(BARE_KEY, payload=PAYLOAD, timeout=2.0), spin)
+        if reply is None or reply.ok is None:
+            raise RuntimeError("the bare decider did not answer")
+
+    return call
+
+
 def _decide_batch(client: QGDMClient, batch: int, fallbacks: list[int]) -> Callable[[], int]:
     def call() -> int:
         decisions = client.decide_many([PAYLOAD] * batch)
@@ -232,13 +251,15 @@ def main(argv: list[str]) -> int:
           f"{os.cpu_count()} CPUs")  # fmt: skip
     say_cpu_latency(args.cpu_latency_us)
     processes: list[subprocess.Popen] = []
-    echo_at, a_at, b_at = _free_endpoint(), _free_endpoint(), _free_endpoint()
+    echo_at, bare_at = _free_endpoint(), _free_endpoint()
+    a_at, b_at = _free_endpoint(), _free_endpoint()
     local = InProcessClient()
     batch = [PAYLOAD] * args.batch
     try:
         start_echo(echo_at, processes)
+        start_bare_decider(bare_at, processes)
         replica_a = _replica("A", a_at, [], processes, args.cpu_latency_us)
-        raw = open_session(build_config(connect=[echo_at], default_listen=[]))
+        raw = open_session(build_config(connect=[echo_at, bare_at], default_listen=[]))
         client = QGDMClient([a_at, b_at], timeout=2.0, namespace=NAMESPACE)
         _wait_for_replicas(client, ["A"])
         fallbacks = [0]
@@ -246,6 +267,7 @@ def main(argv: list[str]) -> int:
         single = interleaved(
             {
                 "echo": _echo_batch(raw, 1),
+                "bare decider": _bare_decision(raw),
                 "service": lambda: client.decide(PAYLOAD),
                 "in-process": lambda: handle(PAYLOAD),
             },
@@ -289,7 +311,14 @@ def main(argv: list[str]) -> int:
     per_decision = {name: np.median(times) / args.batch for name, times in batched.items()}
     print(f"{'round trip (µs)':<22} {'p50':>8} {'p99':>8} {'batch, per state':>17}")
     for name in single:
-        print(f"{name:<22} {p50[name]:>8.0f} {p99[name]:>8.0f} {per_decision[name]:>17.1f}")
+        batched_us = f"{per_decision[name]:>17.1f}" if name in per_decision else f"{'-':>17}"
+        print(f"{name:<22} {p50[name]:>8.0f} {p99[name]:>8.0f} {batched_us}")
+    elsewhere = p50["bare decider"] - p50["echo"] - p50["in-process"]
+    own = p50["service"] - p50["bare decider"]
+    print(f"p50: deciding in another process costs {elsewhere:.0f} µs more than the echo and "
+          f"in-process together (bare decider); the service's own code (replica, client) "
+          f"{own:.0f} µs more than the bare decider; the target allows "
+          f"{(P50_ECHOES - 1) * p50['echo']:.0f} µs for both")  # fmt: skip
     print(f"{'rate':<22} {'threads':>7} {'replies/s':>10} {'client CPU µs':>14} "
           f"{'server CPU µs':>14}  (CPU per reply; batches of {args.batch})")  # fmt: skip
     for (name, threads), row in rows.items():
