@@ -16,6 +16,7 @@ out of rotation; a replica that keeps missing deadlines is suspended (:mod:`rota
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import logging
 import math
@@ -116,20 +117,6 @@ class Pending:
         self._complete: Callable[[], list[DecisionMsg]] | None = complete
         self._outcome: list[DecisionMsg] | DecisionError | None = None
 
-    @classmethod
-    def done(cls, decisions: list[DecisionMsg]) -> Pending:
-        """Decisions already made."""
-        return cls(lambda: decisions)
-
-    @classmethod
-    def failed(cls, error: DecisionError) -> Pending:
-        """A batch already known to hold a rejected state."""
-
-        def complete() -> list[DecisionMsg]:
-            raise error
-
-        return cls(complete)
-
     def result(self) -> list[DecisionMsg]:
         """The decisions, in order (the same list at every call); raise
         :class:`DecisionError` for the first state the service rejected."""
@@ -175,10 +162,10 @@ class InProcessClient:
     def submit_many(self, states: Iterable[WorldInput]) -> Pending:
         """:meth:`decide_many` as :meth:`QGDMClient.submit_many` offers it: decided now (there
         is no other process to overlap with), read with :meth:`Pending.result`."""
-        try:
-            return Pending.done(self._decide_all(states))
-        except DecisionError as exc:
-            return Pending.failed(exc)
+        pending = Pending(functools.partial(self._decide_all, list(states)))
+        with contextlib.suppress(DecisionError):  # kept in pending: raised by its result()
+            pending.result()
+        return pending
 
     def _decide_all(self, states: Iterable[WorldInput]) -> list[DecisionMsg]:
         payloads = [to_payload(state) for state in states]
