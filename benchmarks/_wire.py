@@ -46,19 +46,14 @@ def serve_echo(listen: str) -> None:
 
 def serve_bare_decider(listen: str) -> None:
     """A bare decider: one queryable whose only code is ``handle`` and its reply, in its own
-    process, set up as a replica is (kernels loaded, the same collector settings), but without
-    the replica's workers, counters, token and checks. The service minus this is the service's
-    own cost; this minus the echo is what deciding in another process costs."""
-    import gc
-
-    from qgdm_service.service.server import GC_THRESHOLDS
-    from qgdm_service.world.decide import load_kernels
+    process, prepared as a replica is (:func:`~qgdm_service.service.server.prepare_to_decide`),
+    but without the replica's workers, counters, token and checks. The service minus this is the
+    service's own cost; this minus the echo is what deciding in another process costs."""
+    from qgdm_service.service.server import prepare_to_decide
     from qgdm_service.world.handler import handle
 
     session = open_session(build_config(listen=[listen]))
-    load_kernels()
-    gc.freeze()
-    gc.set_threshold(*GC_THRESHOLDS)
+    prepare_to_decide()
     queryable = session.declare_queryable(BARE_KEY, zenoh.handlers.FifoChannel(4096), complete=True)
     print("bare decider: ready", flush=True)
     for query in queryable.handler:

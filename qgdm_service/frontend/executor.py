@@ -8,9 +8,9 @@ pickles, and a task's rows depend on (task, settings) only, so any executor (thi
 pool, a cluster) gives the same rows.
 
 A job's ``lockstep`` lets a worker play several tasks of one (scenario, method) side by side
-(:func:`lockstep_groups`): their decision steps go to the service as one batch message, so one
-round trip serves them all. The player then has a ``side_by_side(tasks)`` method; the rows are
-the same as one task at a time.
+(:func:`lockstep_groups`): their decision steps go to the service in batch messages, so one
+round trip serves many. The player then has a ``side_by_side(tasks)`` method; the rows are the
+same as one task at a time.
 """
 
 from __future__ import annotations

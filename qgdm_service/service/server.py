@@ -237,6 +237,16 @@ def _log_if_internal(error_payload: bytes) -> bool:
     return True
 
 
+def prepare_to_decide() -> None:
+    """Ready this process to answer decisions: the kernels loaded before the first request
+    (which must not wait for them), and what is alive by then (modules, tables, the session)
+    kept out of the collector's passes, which are made rarer (a batch's games are short-lived
+    and acyclic: the reference counts free them)."""
+    load_kernels()
+    gc.freeze()
+    gc.set_threshold(*GC_THRESHOLDS)
+
+
 def serve(
     config: zenoh.Config,
     replica_id: str,
@@ -255,12 +265,7 @@ def serve(
     session = open_session(config)
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        load_kernels()  # before the first request, which must not wait for it
-        # What is alive once started (modules, tables, the session) stays so: kept out of the
-        # collector's passes, and those made rarer (a batch's games are short-lived and
-        # acyclic: the reference counts free them).
-        gc.freeze()
-        gc.set_threshold(*GC_THRESHOLDS)
+        prepare_to_decide()
         replica = Replica(session, replica_id, namespace)
         replica.start()
         mode = json.loads(config.get_json("mode"))
